@@ -1,0 +1,167 @@
+"""Command line: ``isph-teach run SCENE ...``, ``isph-teach scenes`` (a thin layer over
+:func:`isph_teach.run`). Bad input exits with status 2 and one line saying what and why."""
+import argparse
+import json
+import math
+import os
+import sys
+import warnings
+
+from .linear_solvers import METHODS, PRECONDITIONERS, SolverSettings
+from .scenes import SCENES
+from .scenes.base import NUMERICS
+from .schemes import SCHEMES
+
+SUMMARY_KEYS = ("steps", "t_end", "dt_mean", "wall_seconds", "us_per_particle_step",
+                "ppe_iterations_mean", "ppe_iterations_max", "ppe_failures", "pressure_noise",
+                "volume_change", "max_divergence")
+
+
+class UsageError(Exception):
+    pass
+
+
+def _positive(name):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive number, got {text!r}")
+        return v
+    return parse
+
+
+def _nonneg(name):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v < 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a number >= 0, got {text!r}")
+        return v
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f"isph-teach: error: {message}\n")
+
+
+def build_parser():
+    p = _Parser(prog="isph-teach", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run one scene under one scheme")
+    r.add_argument("scene", help=f"one of: {', '.join(SCENES)}")
+    r.add_argument("--scheme", default="delta-isph", help=f"one of: {', '.join(SCHEMES)}")
+    r.add_argument("--resolution", type=_positive("--resolution"), required=True,
+                   help="particles per reference length (see 'isph-teach scenes')")
+    r.add_argument("--t-end", type=_positive("--t-end"), required=True, help="simulated time [s]")
+    r.add_argument("--delta", type=_nonneg("--delta"), help="delta-ISPH PPE diffusion, eq. (11)")
+    r.add_argument("--alpha", type=_nonneg("--alpha"), help="delta-ISPH momentum diffusion, eq. (8)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--dt", type=_positive("--dt"), help="fixed time step [s]")
+    g.add_argument("--cfl", type=_positive("--cfl"), help="advective constant C_u of the dt rule")
+    r.add_argument("--shifting", choices=("on", "off"), help="particle shifting (default: scheme's)")
+    r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
+    r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="jacobi")
+    r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,
+                   help="relative tolerance of the pressure solve")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene parameter (repeatable)")
+    r.add_argument("--snapshot-every", type=_positive("--snapshot-every"),
+                   help="simulated seconds between snapshots (default t_end/10)")
+    r.add_argument("--out", help="output directory (default runs/SCENE-SCHEME-RES)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
+    sub.add_parser("scenes", help="list scenes and their parameters")
+    return p
+
+
+def _parse_sets(items, scene_cls):
+    out = {}
+    valid = {**scene_cls.PARAMS, **NUMERICS}
+    for item in items:
+        if "=" not in item:
+            raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        key = key.strip()
+        if key not in valid:
+            raise UsageError(f"unknown parameter {key!r} for scene {scene_cls.name!r}; "
+                             f"valid: {', '.join(sorted(valid))}")
+        out[key] = value
+    return out
+
+
+def cmd_scenes():
+    for name, cls in SCENES.items():
+        print(f"{name}: {cls.summary}")
+        print(f"  resolution = particles per {cls.reference_length}")
+        for key, p in {**cls.PARAMS, **NUMERICS}.items():
+            default = "auto" if p.default is None else p.default
+            print(f"  {key:<14} default {default!s:<10} [{p.unit}]  {p.doc}")
+        print()
+    return 0
+
+
+def cmd_run(args):
+    from .schemes import SchemeConfig
+    from .simulation import run
+    from .timestep import TimeStepRule
+    from .scenes import make_scene
+    if args.scene not in SCENES:
+        raise UsageError(f"unknown scene {args.scene!r}; choose one of {', '.join(SCENES)}")
+    if args.scheme not in SCHEMES:
+        raise UsageError(f"unknown scheme {args.scheme!r}; choose one of {', '.join(SCHEMES)}")
+    params = _parse_sets(args.set, SCENES[args.scene])
+    try:
+        scene = make_scene(args.scene, args.resolution, **params)
+        solver = SolverSettings(method=args.solver, preconditioner=args.preconditioner,
+                                rtol=args.rtol)
+        shifting = None if args.shifting is None else args.shifting == "on"
+        scheme = SchemeConfig(name=args.scheme, delta=args.delta, alpha=args.alpha,
+                              shifting=shifting, solver=solver)
+        rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
+            **({"cfl": args.cfl} if args.cfl else {}))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = args.out or os.path.join("runs", f"{args.scene}-{args.scheme}-{args.resolution:g}")
+    if not args.quiet:
+        print(f"running {scene.name} at resolution {scene.resolution:g} under "
+              f"{scheme.describe()} to t = {args.t_end:g} s -> {out}", file=sys.stderr)
+    with warnings.catch_warnings():
+        if args.quiet:
+            warnings.simplefilter("ignore", RuntimeWarning)
+        result = run(scene, scheme, t_end=args.t_end, timestep=rule, out_dir=out,
+                     snapshot_every=args.snapshot_every, progress=not args.quiet)
+    s = result.summary()
+    print(f"{s['scene']} / {scheme.describe()} / resolution {s['resolution']:g}: "
+          f"{s['n_fluid']} fluid + {s['n_wall']} wall particles")
+    for key in SUMMARY_KEYS + tuple(k for k in s if k not in SUMMARY_KEYS and k.endswith("error")):
+        if key in s:
+            v = s[key]
+            print(f"  {key:<22} {v:.4g}" if isinstance(v, float) else f"  {key:<22} {v}")
+    print(f"wrote {os.path.join(result.out_dir, 'summary.json')}")
+    return 130 if result.interrupted else 0
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "scenes":
+            return cmd_scenes()
+        return cmd_run(args)
+    except UsageError as exc:
+        print(f"isph-teach: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a failed run: the summary on disk says "failed"
+        from .errors import SimulationError
+        if isinstance(exc, SimulationError):
+            print(f"isph-teach: run failed: {exc}", file=sys.stderr)
+            return 1
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

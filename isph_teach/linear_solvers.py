@@ -1,0 +1,155 @@
+"""Solving the pressure system A p = b, with the diagnostics a student needs to see.
+
+Every solve returns a :class:`SolveInfo`: iterations, the *true* final relative residual
+``||b - A p|| / ||b||`` (recomputed after the solver stops, not the solver's own estimate),
+the convergence flag and the residual history (one entry per iteration; for CG and
+BiCGSTAB the true residual of each iterate, for GMRES the preconditioned residual norm that
+scipy reports). Nothing here raises on non-convergence: the caller decides.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+METHODS = ("auto", "cg", "bicgstab", "gmres", "direct")
+PRECONDITIONERS = ("jacobi", "ilu", "none")
+
+
+@dataclass
+class SolveInfo:
+    """Diagnostics of one linear solve."""
+
+    method: str
+    preconditioner: str
+    iterations: int
+    residual: float
+    converged: bool
+    history: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """How the pressure system is solved.
+
+    method: ``auto`` (CG for a symmetric system, BiCGSTAB otherwise), ``cg``, ``bicgstab``,
+    ``gmres`` or ``direct`` (sparse LU; for small systems). rtol: relative tolerance on
+    ``||b - A p|| / ||b||``. record_history: keep the residual of every iteration (costs one
+    extra matrix-vector product per iteration for CG/BiCGSTAB).
+    """
+
+    method: str = "auto"
+    preconditioner: str = "jacobi"
+    rtol: float = 1e-8
+    maxiter: int = 2000
+    record_history: bool = True
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"unknown solver method {self.method!r}; choose one of {METHODS}")
+        if self.preconditioner not in PRECONDITIONERS:
+            raise ValueError(
+                f"unknown preconditioner {self.preconditioner!r}; choose one of {PRECONDITIONERS}"
+            )
+        if not (0.0 < self.rtol < 1.0):
+            raise ValueError(f"solver rtol must be in (0, 1), got {self.rtol!r}; try 1e-8")
+        if int(self.maxiter) < 1:
+            raise ValueError(f"solver maxiter must be >= 1, got {self.maxiter!r}")
+
+
+class _GaugedOperator(spla.LinearOperator):
+    """x -> A x + s mean(x) (see solve_linear)."""
+
+    def __init__(self, A, s):
+        super().__init__(np.float64, A.shape)
+        self.csr, self.s = A, s
+
+    def _matvec(self, x):
+        x = np.ravel(x)
+        return self.csr @ x + self.s * x.mean()
+
+    def __matmul__(self, x):
+        return self._matvec(x)
+
+    def diagonal(self):
+        return self.csr.diagonal() + self.s / self.shape[0]
+
+    def tocsc(self):
+        return self.csr.tocsc()
+
+
+def _preconditioner(A, kind):
+    if kind == "none":
+        return None
+    if kind == "jacobi":
+        d = A.diagonal()
+        inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
+        return spla.LinearOperator(A.shape, matvec=lambda v: inv * v, dtype=np.float64)
+    ilu = spla.spilu(A.tocsc(), drop_tol=1e-5, fill_factor=20)
+    return spla.LinearOperator(A.shape, matvec=ilu.solve, dtype=np.float64)
+
+
+def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean_gauge=False):
+    """Solve ``A x = b``; return ``(x, SolveInfo)``.
+
+    ``symmetric=True`` lets ``method='auto'`` pick CG (the caller vouches that A is
+    symmetric positive definite on the solved rows).
+
+    ``mean_gauge=True`` is for a closed box (periodic, no free surface), where constants are
+    (nearly) in the null space of A: the part of b along the constant mode, which no
+    pressure can satisfy, is removed (b <- b - mean(b)) and the operator becomes
+    ``A x + s mean(x)`` with s = mean diagonal of A, which fixes the gauge to zero mean.
+    The residual reported is that of this gauged system.
+    """
+    A = sp.csr_matrix(A)
+    if mean_gauge:
+        b = b - b.mean()
+        s = float(A.diagonal().mean())
+        A_csr = A
+        if settings.method == "direct":
+            n = A.shape[0]
+            ones = sp.csr_matrix(np.ones((n, 1)))
+            K = sp.bmat([[A_csr, ones], [ones.T, None]], format="csc")
+            xz = spla.spsolve(K, np.r_[b, 0.0])
+            x = xz[:n]
+            bn = float(np.linalg.norm(b))
+            res = float(np.linalg.norm(b - A_csr @ x - s * x.mean())) / bn if bn else 0.0
+            return x, SolveInfo("direct", "none", 1, res, bool(res <= max(settings.rtol, 1e-10)),
+                                [res])
+        A = _GaugedOperator(A_csr, s)
+    bnorm = float(np.linalg.norm(b))
+    method = settings.method
+    if method == "auto":
+        method = "cg" if symmetric else "bicgstab"
+    if bnorm == 0.0:
+        return np.zeros_like(b), SolveInfo(method, settings.preconditioner, 0, 0.0, True, [0.0])
+    if method == "direct":
+        x = spla.spsolve(A.tocsc(), b)
+        res = float(np.linalg.norm(b - A @ x)) / bnorm
+        ok = bool(np.isfinite(res) and res <= max(settings.rtol, 1e-10))
+        return x, SolveInfo("direct", "none", 1, res, ok, [res])
+    M = _preconditioner(A, settings.preconditioner)
+    history = []
+    if method == "gmres":
+        def cb(pr_norm):
+            history.append(float(pr_norm))
+        x, info = spla.gmres(A, b, x0=x0, rtol=settings.rtol, atol=0.0, restart=50,
+                             maxiter=settings.maxiter, M=M, callback=cb,
+                             callback_type="pr_norm")
+        iterations = len(history)
+    else:
+        count = [0]
+
+        def cb(xk):
+            count[0] += 1
+            if settings.record_history:
+                history.append(float(np.linalg.norm(b - A @ xk)) / bnorm)
+        solver = spla.cg if method == "cg" else spla.bicgstab
+        x, info = solver(A, b, x0=x0, rtol=settings.rtol, atol=0.0,
+                         maxiter=settings.maxiter, M=M, callback=cb)
+        iterations = count[0]
+    res = float(np.linalg.norm(b - A @ x)) / bnorm
+    # scipy's test uses its recurrence residual; accept drift of the true residual up to
+    # ten times the tolerance, and report the true one in any case.
+    ok = bool(info == 0 and np.isfinite(res) and res <= 10.0 * settings.rtol)
+    return x, SolveInfo(method, settings.preconditioner, iterations, res, ok, history)

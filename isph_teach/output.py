@@ -1,0 +1,63 @@
+"""Writing a run directory: summary.json, parameters.json, history.csv, probes.csv and
+snapshots/NNNNNN.npz (positions, velocities, pressure, particle kind)."""
+import csv
+import json
+import os
+import platform
+from dataclasses import asdict
+
+import numpy as np
+
+
+def _clean(v):
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, (np.floating, float)):
+        v = float(v)
+        return v if np.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def write_run(result, out_dir):
+    os.makedirs(out_dir, exist_ok=True)
+    result.out_dir = os.path.abspath(out_dir)
+    summary = _clean(result.summary())
+    params = {
+        "scene": result.scene.resolved_parameters(),
+        "scheme": _clean(asdict(result.scheme)),
+        "model": {k: _clean(getattr(result.model, k)) for k in
+                  ("dx", "h", "sigma", "rho", "nu", "g", "periodic", "has_walls",
+                   "velocity_scale", "pressure_scale")},
+        "python": platform.python_version(),
+    }
+    with open(os.path.join(out_dir, "parameters.json"), "w") as fh:
+        json.dump(_clean(params), fh, indent=2)
+    h = result.history_arrays()
+    with open(os.path.join(out_dir, "history.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        keys = list(h) + ["pressure_noise", "kinetic_energy"]
+        w.writerow(keys)
+        for i in range(len(result.history)):
+            w.writerow([h[k][i] for k in h] + [result.diagnostics["pressure_noise"][i + 1],
+                                               result.diagnostics["kinetic_energy"][i + 1]])
+    if len(result.probes) > 1:
+        with open(os.path.join(out_dir, "probes.csv"), "w", newline="") as fh:
+            w = csv.writer(fh)
+            names = list(result.probes)
+            w.writerow(names)
+            for row in zip(*(result.probes[k] for k in names)):
+                w.writerow([f"{v:.9g}" for v in row])
+    snap_dir = os.path.join(out_dir, "snapshots")
+    os.makedirs(snap_dir, exist_ok=True)
+    for snap in result.snapshots:
+        np.savez_compressed(os.path.join(snap_dir, f"{int(snap['step']):06d}.npz"), **snap)
+    # summary last: its presence means the other files are complete
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    return result.out_dir

@@ -1,0 +1,99 @@
+"""Dam break of a water column against a wall (Martin & Moyce 1952; Koshizuka & Oka 1996).
+
+A column ``column_width`` (a) wide and ``aspect`` x a high stands against the left wall of a
+tank of length ``tank_length``. The surge front is reported as Z = x_front / a against
+T = t sqrt(2 g / a), x measured from the wall behind the column, Z(0) = 1. Resolution is
+particles per column width (a / dx).
+"""
+import math
+
+import numpy as np
+
+from ..state import Model, make_state
+from .base import Param, Scene, block, tank_walls
+
+
+class DamBreakScene(Scene):
+    name = "dambreak"
+    summary = "collapsing water column; surge front vs Martin & Moyce / Koshizuka & Oka"
+    reference_length = "column width a"
+    PARAMS = {
+        "column_width": Param(0.05715, "m", "column width a (Martin & Moyce: 2.25 in)", 1e-3, 1e3),
+        "aspect": Param(2.0, "-", "column height / width (n^2)", 0.1, 10.0),
+        "tank_length": Param(None, "m", "tank length (default 4 a)", 1e-3, 1e4),
+        "tank_height": Param(None, "m", "wall height (default 1.5 x column height)", 1e-3, 1e4),
+        "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
+        "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
+        "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
+        "probes": Param(None, "m", "pressure probes [[name, x, y], ...] "
+                        "(default: P1 on the far wall at y = 0.1 a)", kind="probes"),
+        "gauges": Param(None, "m", "height gauges [[name, x], ...] (default: H1 at x = 2 a)",
+                        kind="gauges"),
+    }
+
+    def reference_value(self):
+        return self.column_width
+
+    @property
+    def length(self):
+        return self.tank_length if self.tank_length is not None else 4.0 * self.column_width
+
+    @property
+    def column_height(self):
+        return self.aspect * self.column_width
+
+    @property
+    def wall_height(self):
+        return self.tank_height if self.tank_height is not None else 1.5 * self.column_height
+
+    def validate(self):
+        if self.length < self.column_width + 4 * self.dx:
+            raise ValueError(f"tank_length {self.length:g} m must exceed column_width "
+                             f"{self.column_width:g} m by a few particles")
+        if self.wall_height < self.column_height:
+            raise ValueError(f"tank_height {self.wall_height:g} m is below the column height "
+                             f"{self.column_height:g} m")
+
+    def probes(self):
+        a = self.column_width
+        pp = self.params["probes"]
+        gg = self.params["gauges"]
+        pp = [("P1", self.length, 0.1 * a)] if pp is None else pp
+        gg = [("H1", 2.0 * a)] if gg is None else gg
+        return pp, gg
+
+    def build(self, wall_layers):
+        dx, a = self.dx, self.column_width
+        fx, fy = block(0.0, a, 0.0, self.column_height, dx)
+        top = dx * math.ceil(self.wall_height / dx)
+        wx, wy = tank_walls(0.0, self.length, 0.0, top, dx, wall_layers)
+        hyd = lambda y: self.rho * self.g * np.maximum(self.column_height - y, 0.0)  # noqa: E731
+        state = make_state((fx, fy), (0 * fx, 0 * fy), hyd(fy), (wx, wy), 0 * wx, dx)
+        m = 10 * dx * wall_layers
+        model = Model(dx=dx, h=self.h, kernel=self.kernel, rho=self.rho, nu=self.nu,
+                      g=(0.0, -self.g), periodic=None, has_walls=True, no_slip=True,
+                      closed_box=False,
+                      velocity_scale=math.sqrt(2.0 * self.g * self.column_height),
+                      pressure_scale=self.rho * self.g * self.column_height,
+                      domain=(-m, self.length + m, -m, top + 10 * self.column_height))
+        return model, state
+
+    def front(self, state):
+        """Leading edge x of the fluid touching the floor region, + dx/2 (so Z(0) = 1)."""
+        f = state.is_fluid & (state.y < 0.5 * self.column_width)
+        if not f.any():
+            return float("nan")
+        return float(np.max(state.x[f])) + 0.5 * self.dx
+
+    def step_series(self, state, model):
+        a = self.column_width
+        return {"T": state.t * math.sqrt(2 * self.g / a), "Z": self.front(state) / a}
+
+    def metrics(self, result):
+        T = np.asarray(result.series["T"])
+        Z = np.asarray(result.series["Z"])
+        # one sample per 0.1 of T (and the last one)
+        keep = np.r_[True, np.diff(np.floor(T / 0.1)) > 0]
+        keep[-1] = True
+        return {"front_positions": [[round(float(t), 4), round(float(z), 4)]
+                                    for t, z in zip(T[keep], Z[keep])]}

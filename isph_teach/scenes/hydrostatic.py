@@ -1,0 +1,55 @@
+"""Water at rest in a tank: the checkerboard test. Exact answer p = rho g (H - y)."""
+import numpy as np
+
+from ..state import Model, make_state
+from .base import Param, Scene, block, tank_walls
+
+
+class HydrostaticScene(Scene):
+    name = "hydrostatic"
+    summary = "water at rest in a tank; exact p = rho g (H - y)"
+    reference_length = "water depth H"
+    PARAMS = {
+        "width": Param(1.0, "m", "tank width", 1e-3, 1e3),
+        "depth": Param(1.0, "m", "water depth H", 1e-3, 1e3),
+        "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
+        "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
+        "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
+    }
+
+    def reference_value(self):
+        return self.depth
+
+    def validate(self):
+        if self.width / self.dx < 4:
+            raise ValueError(f"tank width {self.width} m holds fewer than 4 particles at "
+                             f"dx = {self.dx:g} m; widen it or raise the resolution")
+
+    def exact_pressure(self, y):
+        return self.rho * self.g * (self.depth - y)
+
+    def build(self, wall_layers):
+        dx, H, W = self.dx, self.depth, self.width
+        fx, fy = block(0.0, W, 0.0, H, dx)
+        top = dx * np.ceil(1.25 * H / dx)
+        wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers)
+        state = make_state((fx, fy), (0 * fx, 0 * fy), self.exact_pressure(fy),
+                           (wx, wy), self.exact_pressure(wy), dx)
+        m = 10 * dx * wall_layers
+        model = Model(dx=dx, h=self.h, kernel=self.kernel, rho=self.rho, nu=self.nu,
+                      g=(0.0, -self.g), periodic=None, has_walls=True, no_slip=True,
+                      closed_box=False, velocity_scale=0.0,
+                      pressure_scale=self.rho * self.g * H,
+                      domain=(-m, W + m, -m, top + 10 * H))
+        return model, state
+
+    def metrics(self, result):
+        s = result.state
+        f = s.is_fluid
+        err = (s.p[f] - self.exact_pressure(s.y[f])) / (self.rho * self.g * self.depth)
+        return {
+            "hydrostatic_error": float(np.sqrt(np.mean(err**2))),
+            "max_speed": float(np.max(np.hypot(s.ux[f], s.uy[f]))),
+            "particles_below_floor": int(np.sum(s.y[f] < 0.0)),
+            "particles_outside_walls": int(np.sum((s.x[f] < 0.0) | (s.x[f] > self.width))),
+        }

@@ -1,0 +1,181 @@
+"""The three schemes, side by side, and one time step of each (De Leffe et al., eqs. 1-12).
+
+``isph``            D-G+ pressure equation (eq. 3), no stabilisation: shows the checkerboard.
+``delta-isph``      eq. (8) diffusive momentum term (``alpha``) and the implicit delta term in
+                    the pressure equation, eqs. (11)-(12) (``delta``).
+``brookshaw-isph``  the "usual ISPH": Brookshaw Laplacian, p = 0 on detected free-surface
+                    particles, G- velocity correction and particle shifting.
+
+One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 and 8 restored):
+
+1. r* = r^n + dt u^n, neighbours at r*;
+2. u* = u^n + dt (nu L{u^n} + g [+ eq. 8 term]);
+3. solve the pressure system of :mod:`isph_teach.ppe` at r*;
+4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+ or, for Brookshaw, G-);
+5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import operators as op
+from .linear_solvers import SolverSettings, solve_linear
+from .neighbours import find_pairs
+from .ppe import assemble
+from .shifting import shift_positions
+from .walls import wall_levels
+
+SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
+DEFAULT_DELTA = 0.02
+DEFAULT_ALPHA = 0.02
+
+
+@dataclass(frozen=True)
+class SchemeConfig:
+    """A scheme and its switches.
+
+    delta: coefficient of the implicit PPE diffusion, eq. (11) (dimensionless, >= 0);
+    alpha: coefficient of the momentum diffusion, eq. (8) (dimensionless, >= 0);
+    shifting: particle shifting (Skillen et al. 2013), default on only for brookshaw-isph;
+    shifting_coefficient: A in dr = -A h |u| dt grad C;
+    free_surface_threshold: a particle with div r below it is a free-surface particle
+    (2 in a full 2D support; Lee et al. 2008 use 1.5); used by brookshaw-isph's p = 0
+    condition and by shifting;
+    renormalise: renormalised G- inside the delta term (the paper: no noticeable change).
+    """
+
+    name: str = "delta-isph"
+    delta: float | None = None
+    alpha: float | None = None
+    shifting: bool | None = None
+    shifting_coefficient: float = 2.0
+    free_surface_threshold: float = 1.5
+    renormalise: bool = False
+    solver: SolverSettings = field(default_factory=SolverSettings)
+
+    def __post_init__(self):
+        if self.name not in SCHEMES:
+            raise ValueError(f"unknown scheme {self.name!r}; choose one of {', '.join(SCHEMES)}")
+        is_delta = self.name == "delta-isph"
+        for key, default in (("delta", DEFAULT_DELTA), ("alpha", DEFAULT_ALPHA)):
+            v = getattr(self, key)
+            if v is None:
+                object.__setattr__(self, key, default if is_delta else 0.0)
+                continue
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{key} must be a finite number >= 0, got {v!r}")
+            if v > 0 and not is_delta:
+                raise ValueError(
+                    f"{key} = {v} only applies to delta-isph; scheme {self.name!r} has no "
+                    f"{key} term (use --scheme delta-isph)"
+                )
+            if v > 10:
+                raise ValueError(f"{key} = {v} is far outside the useful range 0 ... 1")
+        if self.shifting is None:
+            object.__setattr__(self, "shifting", self.name == "brookshaw-isph")
+        if not (0 < self.free_surface_threshold < 2):
+            raise ValueError(
+                f"free_surface_threshold must be in (0, 2), got {self.free_surface_threshold}"
+            )
+        if not (0 <= self.shifting_coefficient <= 10):
+            raise ValueError(
+                f"shifting_coefficient must be in [0, 10], got {self.shifting_coefficient}"
+            )
+
+    @property
+    def wall_reach(self):
+        """Kernel radii that the scheme's stencil reaches into a wall (see walls.py)."""
+        return 2 if self.delta > 0 else 1
+
+    def describe(self):
+        if self.name == "delta-isph":
+            return f"delta-isph (delta={self.delta:g}, alpha={self.alpha:g})"
+        return self.name
+
+
+@dataclass
+class StepRecord:
+    """What one step did; the run keeps one per step."""
+
+    step: int
+    t: float
+    dt: float
+    ppe_iterations: int
+    ppe_residual: float
+    ppe_converged: bool
+    ppe_method: str
+    n_surface: int
+    max_divergence: float
+    residual_history: list
+
+
+def advance(state, model, scheme, dt):
+    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels)."""
+    f = state.is_fluid
+    vol = state.vol
+    un_x, un_y = state.ux.copy(), state.uy.copy()
+    # 1. position prediction (eq. 1)
+    state.x[f] += dt * un_x[f]
+    state.y[f] += dt * un_y[f]
+    model.wrap(state)
+    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic)
+    # 2. velocity prediction (eqs. 2, 8)
+    ax = np.zeros(state.n)
+    ay = np.zeros(state.n)
+    if model.nu > 0:
+        include = None if model.no_slip else f
+        lx, ly = op.laplacian_morris(pairs, vol, un_x, un_y, include)
+        ax += model.nu * lx
+        ay += model.nu * ly
+    if scheme.alpha > 0:
+        dx_, dy_ = op.delta_momentum(pairs, vol, un_x, un_y, state.p, model.rho,
+                                     scheme.alpha, model.sigma)
+        ax += dx_
+        ay += dy_
+    ax += model.g[0]
+    ay += model.g[1]
+    ux_s = np.where(f, un_x + dt * ax, 0.0)
+    uy_s = np.where(f, un_y + dt * ay, 0.0)
+    # 3. pressure equation
+    needs_surface = scheme.name == "brookshaw-isph" or scheme.shifting
+    surface = None
+    if needs_surface:
+        surface = f & (op.position_divergence(pairs, vol) < scheme.free_surface_threshold)
+    level = wall_levels(pairs.start, pairs.nbr, f, scheme.wall_reach == 2) if model.has_walls \
+        else np.zeros(state.n, np.int64)
+    kind = "brookshaw" if scheme.name == "brookshaw-isph" else "dg"
+    system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
+                      delta=scheme.delta, renormalise=scheme.renormalise,
+                      surface=surface if kind == "brookshaw" else None)
+    p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, state.p),
+                           settings=scheme.solver, symmetric=system.symmetric,
+                           mean_gauge=model.closed_box)
+    p[system.fixed] = 0.0
+    if model.closed_box:
+        p[f] -= p[f].mean()
+    state.p[:] = p
+    # 4. velocity correction (eq. 6, with dt), fluid only
+    if kind == "brookshaw":
+        gx, gy = op.gradient_minus(pairs, vol, p)
+    else:
+        gx, gy = op.gradient_plus(pairs, vol, p)
+    state.ux[:] = np.where(f, ux_s - dt / model.rho * gx, 0.0)
+    state.uy[:] = np.where(f, uy_s - dt / model.rho * gy, 0.0)
+    # 5. position update (eq. 7)
+    state.x[f] += dt * (state.ux[f] - un_x[f])
+    state.y[f] += dt * (state.uy[f] - un_y[f])
+    div_new = op.divergence_minus(pairs, vol, state.ux, state.uy)
+    if scheme.shifting:
+        shift_positions(state, pairs, model, scheme, dt, surface)
+    model.wrap(state)
+    state.t += dt
+    state.step += 1
+    rec = StepRecord(
+        step=state.step, t=state.t, dt=dt, ppe_iterations=info.iterations,
+        ppe_residual=info.residual, ppe_converged=info.converged, ppe_method=info.method,
+        n_surface=int(system.surface.sum()) if kind == "brookshaw" else 0,
+        max_divergence=float(np.max(np.abs(div_new[f]))) if f.any() else 0.0,
+        residual_history=info.history,
+    )
+    return rec, pairs, level

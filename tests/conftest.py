@@ -1,0 +1,18 @@
+import numpy as np
+import pytest
+
+from isph_teach.neighbours import find_pairs
+
+
+@pytest.fixture
+def random_patch():
+    """A disordered, truncated particle patch (free edges all round)."""
+    rng = np.random.default_rng(42)
+    dx = 0.1
+    g = np.arange(12) * dx
+    x, y = np.meshgrid(g, g)
+    x = x.ravel() + rng.uniform(-0.3, 0.3, x.size) * dx
+    y = y.ravel() + rng.uniform(-0.3, 0.3, y.size) * dx
+    vol = np.full(x.size, dx * dx)
+    pairs = find_pairs(x, y, 1.3 * dx)
+    return x, y, vol, pairs, rng

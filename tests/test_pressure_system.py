@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+
+from isph_teach import SolverSettings, solve_linear
+from isph_teach.neighbours import find_pairs
+from isph_teach.ppe import assemble
+from isph_teach.scenes import make_scene
+from isph_teach.walls import wall_levels
+
+
+@pytest.fixture
+def tank():
+    rng = np.random.default_rng(3)
+    sc = make_scene("hydrostatic", 12)
+    model, st = sc.build(6)
+    f = st.is_fluid
+    st.x[f] += rng.normal(0, 0.1 * sc.dx, f.sum())
+    pairs = find_pairs(st.x, st.y, model.h)
+    level = wall_levels(pairs.start, pairs.nbr, f, True)
+    ux, uy = rng.normal(size=st.n) * f, rng.normal(size=st.n) * f
+    return st, pairs, level, ux, uy
+
+
+@pytest.mark.parametrize("delta, renormalise", [(0.0, False), (0.05, False), (0.05, True)])
+def test_direct_assembly_equals_operator_products(tank, delta, renormalise):
+    st, pairs, level, ux, uy = tank
+    args = ("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
+    a = assemble(*args, delta=delta, renormalise=renormalise).A
+    b = assemble(*args, delta=delta, renormalise=renormalise, method="products").A
+    assert abs(a - b).max() < 1e-12 * abs(b).max()
+
+
+def test_reported_residual_is_the_true_residual(tank):
+    st, pairs, level, ux, uy = tank
+    s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81),
+                 delta=0.02)
+    for method in ("bicgstab", "gmres", "direct"):
+        x, info = solve_linear(s.A, s.b, settings=SolverSettings(method=method, rtol=1e-6))
+        true = np.linalg.norm(s.b - s.A @ x) / np.linalg.norm(s.b)
+        assert info.residual == pytest.approx(true, rel=1e-10)
+        assert info.converged and info.iterations >= 1 and len(info.history) >= 1
+
+
+def test_non_convergence_is_reported_not_hidden(tank):
+    st, pairs, level, ux, uy = tank
+    s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
+    _, info = solve_linear(s.A, s.b, settings=SolverSettings(method="bicgstab", maxiter=2))
+    assert not info.converged and info.residual > 1e-8
+
+
+def test_wall_rows_reproduce_hydrostatic_pressure():
+    sc = make_scene("hydrostatic", 12)
+    model, st = sc.build(6)
+    pairs = find_pairs(st.x, st.y, model.h)
+    level = wall_levels(pairs.start, pairs.nbr, st.is_fluid, True)
+    s = assemble("dg", pairs, st.vol, st.is_fluid, level, st.ux, st.uy, 1000.0, 0.01,
+                 (0.0, -9.81))
+    p = sc.exact_pressure(st.y)
+    walls = level > 0
+    r = (s.A @ p - s.b)[walls]
+    assert np.max(np.abs(r)) < 1e-9 * 1000 * 9.81
+
+
+def test_bad_solver_settings_are_clear_errors():
+    with pytest.raises(ValueError, match="unknown solver method"):
+        SolverSettings(method="sor")
+    with pytest.raises(ValueError, match="rtol"):
+        SolverSettings(rtol=0)

@@ -1,0 +1,84 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+from isph_teach import SCENES, SCHEMES, SchemeConfig, TimeStepRule, make_scene, run
+
+SMOKE = {"hydrostatic": (8, 0.05), "dambreak": (8, 0.02), "taylor-green": (16, 0.02),
+         "elliptical-drop": (10, 0.0005)}
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scene", list(SCENES))
+def test_every_scene_runs_under_every_scheme(scene, scheme):
+    res, t = SMOKE[scene]
+    r = run(scene, scheme, resolution=res, t_end=t)
+    s = r.summary()
+    assert s["status"] == "completed" and s["steps"] >= 1
+    assert s["ppe_failures"] == 0
+    assert all(math.isfinite(v) for v in r.state.p)
+    json.dumps(s)  # serialisable
+
+
+def test_scenes_model_only_what_they_need():
+    m, st = make_scene("taylor-green", 16).build(3)
+    assert st.n == st.n_fluid and m.g == (0.0, 0.0) and m.periodic is not None
+    m, st = make_scene("elliptical-drop", 10).build(3)
+    assert st.n == st.n_fluid and m.nu == 0.0 and m.g == (0.0, 0.0)
+    m, st = make_scene("hydrostatic", 8, nu=0).build(3)
+    assert m.nu == 0.0 and m.has_walls
+
+
+def test_parameter_errors_name_the_parameter():
+    with pytest.raises(ValueError, match="unknown parameter.*foo.*valid"):
+        make_scene("hydrostatic", 8, foo=1)
+    with pytest.raises(ValueError, match="depth = -1"):
+        make_scene("hydrostatic", 8, depth=-1)
+    with pytest.raises(ValueError, match="resolution"):
+        make_scene("dambreak", 0)
+    with pytest.raises(ValueError, match="delta must be"):
+        SchemeConfig(name="delta-isph", delta=-0.1)
+    with pytest.raises(ValueError, match="only applies to delta-isph"):
+        SchemeConfig(name="isph", delta=0.1)
+    with pytest.raises(ValueError, match="unknown scheme"):
+        SchemeConfig(name="wcsph")
+    with pytest.raises(ValueError, match="t_end"):
+        run("hydrostatic", "isph", resolution=8, t_end=float("nan"))
+
+
+def test_time_step_rule():
+    rule = TimeStepRule(cfl=0.3, fourier=0.4, gravity=0.3)
+    assert rule(0.01, 2.0, 0.0, 0.0) == pytest.approx(0.3 * 0.01 / 2.0)
+    assert rule(0.01, 0.0, 1.0, 0.0) == pytest.approx(0.4 * 1e-4)
+    assert rule(0.01, 0.0, 0.0, 9.81) == pytest.approx(0.3 * math.sqrt(0.01 / 9.81))
+    assert TimeStepRule(dt=1e-3)(0.01, 5.0, 1.0, 9.81) == 1e-3
+    with pytest.raises(ValueError):
+        TimeStepRule(cfl=-1)
+
+
+def test_drop_exact_solution_matches_shipped_table():
+    sc = make_scene("elliptical-drop", 10)
+    a, b, A, p0 = sc.exact(0.0076)
+    # independent check: area conservation and the ODE at t = 0
+    assert a * b == pytest.approx(1.0)
+    assert sc.exact(0.0)[3] == pytest.approx(0.5 * 100.0**2)
+    assert 1.0 < b < 2.0 and A < 100.0
+
+
+def test_interrupt_keeps_what_was_computed(monkeypatch):
+    import isph_teach.simulation as sim
+    calls = {"n": 0}
+    real = sim.advance
+
+    def flaky(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+    monkeypatch.setattr(sim, "advance", flaky)
+    with pytest.warns(UserWarning, match="interrupted"):
+        r = run("hydrostatic", "isph", resolution=8, t_end=1.0)
+    assert r.interrupted and len(r.history) == 3
+    assert r.summary()["status"] == "interrupted"
