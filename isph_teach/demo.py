@@ -1,6 +1,6 @@
 """Side-by-side demo: the hydrostatic tank under ISPH and delta-ISPH.
 
-``python -m isph_teach.demo [--out DIR]`` runs both (about a minute), writes the pressure
+``python -m isph_teach.demo [--out DIR]`` runs both to t = 3 s (under a minute), writes the pressure
 pictures and the iteration plot as PNG files, and prints the key numbers and the paths.
 """
 import argparse
@@ -19,16 +19,19 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="demo-output")
     ap.add_argument("--resolution", type=float, default=24)
-    ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--t-end", type=float, default=3.0)
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     results = [run("hydrostatic", s, resolution=args.resolution, t_end=args.t_end,
                    progress=True) for s in ("isph", "delta-isph")]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    vmax = 1000 * 9.81 * 1.0
     for r, ax in zip(results, axes):
         s = r.summary()
-        plotting.particles(r, ax=ax, vmin=0, vmax=vmax,
+        st, sc = r.state, r.scene
+        f = st.is_fluid
+        dev = (st.p[f] - sc.exact_pressure(st.y[f])) / (sc.rho * sc.g * sc.depth)
+        plotting.particles(r, ax=ax, values=dev, vmin=-0.1, vmax=0.1, cmap="RdBu_r",
+                           label="(p - rho g (H - y)) / rho g H",
                            title=f"{r.scheme.describe()}\nnoise {s['pressure_noise']:.3f} "
                                  f"rho g H, {s['ppe_iterations_mean']:.0f} it/step")
     fig.tight_layout()

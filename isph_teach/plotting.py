@@ -11,18 +11,21 @@ def _ax(ax, figsize=(5, 4)):
 
 
 def particles(result_or_state, field="pressure", ax=None, vmin=None, vmax=None, size=None,
-              title=None, colorbar=True):
-    """Fluid particles coloured by ``pressure`` or ``speed``; wall particles in grey."""
+              title=None, colorbar=True, values=None, label=None, cmap="viridis"):
+    """Fluid particles coloured by ``pressure``, ``speed`` or given ``values`` (one per fluid
+    particle); wall particles in grey."""
     s = getattr(result_or_state, "state", result_or_state)
     ax = _ax(ax)
     f = s.is_fluid
     size = size or max(2.0, 6000.0 / max(s.n, 1))
     ax.scatter(s.x[~f], s.y[~f], s=size, c="0.75", marker="s", linewidths=0)
-    values = s.p[f] if field == "pressure" else np.hypot(s.ux[f], s.uy[f])
-    sc = ax.scatter(s.x[f], s.y[f], s=size, c=values, cmap="viridis", vmin=vmin, vmax=vmax,
+    if values is None:
+        values = s.p[f] if field == "pressure" else np.hypot(s.ux[f], s.uy[f])
+        label = label or ("p [Pa]" if field == "pressure" else "|u| [m/s]")
+    sc = ax.scatter(s.x[f], s.y[f], s=size, c=values, cmap=cmap, vmin=vmin, vmax=vmax,
                     linewidths=0)
     if colorbar:
-        plt.colorbar(sc, ax=ax, label="p [Pa]" if field == "pressure" else "|u| [m/s]")
+        plt.colorbar(sc, ax=ax, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

@@ -1,0 +1,27 @@
+"""Physics checks at small resolution: each compares with an exact answer and can fail."""
+import numpy as np
+import pytest
+
+from isph_teach import run
+
+
+def test_delta_removes_the_hydrostatic_checkerboard():
+    res = {s: run("hydrostatic", s, resolution=16, t_end=1.5).summary()
+           for s in ("isph", "delta-isph")}
+    i, d = res["isph"], res["delta-isph"]
+    assert d["pressure_noise"] < 0.5 * i["pressure_noise"]
+    assert d["hydrostatic_error"] < 0.05
+    assert d["ppe_iterations_mean"] < i["ppe_iterations_mean"]
+    assert d["particles_below_floor"] == 0 and i["particles_below_floor"] == 0
+
+
+def test_elliptical_drop_semi_axis():
+    s = run("elliptical-drop", "delta-isph", resolution=20, t_end=0.0076).summary()
+    assert s["semi_axis_error"] < 0.02
+    assert s["semi_axis_b_exact"] > 1.5  # the drop did stretch (exact b(0.0076) = 1.94)
+
+
+def test_runs_are_deterministic():
+    a = run("dambreak", "delta-isph", resolution=8, t_end=0.05)
+    b = run("dambreak", "delta-isph", resolution=8, t_end=0.05)
+    assert np.array_equal(a.state.x, b.state.x) and np.array_equal(a.state.p, b.state.p)
