@@ -24,12 +24,10 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     results = [run("hydrostatic", s, resolution=args.resolution, t_end=args.t_end,
                    progress=True) for s in ("isph", "delta-isph")]
+    summaries = [r.summary() for r in results]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    for r, ax in zip(results, axes):
-        s = r.summary()
-        st, sc = r.state, r.scene
-        f = st.is_fluid
-        dev = (st.p[f] - sc.exact_pressure(st.y[f])) / (sc.rho * sc.g * sc.depth)
+    for r, s, ax in zip(results, summaries, axes):
+        dev = r.scene.pressure_deviation(r.state)
         plotting.particles(r, ax=ax, values=dev, vmin=-0.1, vmax=0.1, cmap="RdBu_r",
                            label="(p - rho g (H - y)) / rho g H",
                            title=f"{r.scheme.describe()}\nnoise {s['pressure_noise']:.3f} "
@@ -42,8 +40,7 @@ def main(argv=None):
     fig.tight_layout()
     p2 = os.path.join(args.out, "hydrostatic_iterations.png")
     fig.savefig(p2, dpi=120)
-    for r in results:
-        s = r.summary()
+    for r, s in zip(results, summaries):
         print(f"{r.scheme.describe():<32} pressure_noise {s['pressure_noise']:.4f}  "
               f"hydrostatic_error {s['hydrostatic_error']:.4f}  "
               f"PPE iterations/step {s['ppe_iterations_mean']:.1f}")

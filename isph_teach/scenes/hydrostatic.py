@@ -28,6 +28,11 @@ class HydrostaticScene(Scene):
     def exact_pressure(self, y):
         return self.rho * self.g * (self.depth - y)
 
+    def pressure_deviation(self, state):
+        """(p - rho g (H - y)) / (rho g H) on the fluid particles."""
+        f = state.is_fluid
+        return (state.p[f] - self.exact_pressure(state.y[f])) / (self.rho * self.g * self.depth)
+
     def build(self, wall_layers):
         dx, H, W = self.dx, self.depth, self.width
         fx, fy = block(0.0, W, 0.0, H, dx)
@@ -46,7 +51,7 @@ class HydrostaticScene(Scene):
     def metrics(self, result):
         s = result.state
         f = s.is_fluid
-        err = (s.p[f] - self.exact_pressure(s.y[f])) / (self.rho * self.g * self.depth)
+        err = self.pressure_deviation(s)
         return {
             "hydrostatic_error": float(np.sqrt(np.mean(err**2))),
             "max_speed": float(np.max(np.hypot(s.ux[f], s.uy[f]))),
