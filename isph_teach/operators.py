@@ -40,13 +40,15 @@ def _gradient(start, nbr, rx, ry, f, vol, p, sign):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def _divergence(start, nbr, rx, ry, f, vol, ux, uy, sign):
+def _divergence(start, nbr, rx, ry, f, vol, ux, uy, sign, include):
     n = len(start) - 1
     d = np.zeros(n)
     for i in prange(n):
         s = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
+            if not include[j]:
+                continue
             s += vol[j] * f[k] * ((ux[j] + sign * ux[i]) * rx[k] + (uy[j] + sign * uy[i]) * ry[k])
         d[i] = s
     return d
@@ -77,14 +79,18 @@ def gradient_minus(pairs, vol, p):
     return _gradient(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, p, -1.0)
 
 
-def divergence_minus(pairs, vol, ux, uy):
-    """D-{u}_i = sum_j omega_j (u_j - u_i) . grad W_ij (eq. 5)."""
-    return _divergence(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, ux, uy, -1.0)
+def divergence_minus(pairs, vol, ux, uy, include=None):
+    """D-{u}_i = sum_j omega_j (u_j - u_i) . grad W_ij (eq. 5); ``include`` limits j."""
+    if include is None:
+        include = np.ones(pairs.n, np.bool_)
+    return _divergence(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, ux, uy, -1.0,
+                       include)
 
 
 def divergence_plus(pairs, vol, ux, uy):
     """D+{u}_i = sum_j omega_j (u_j + u_i) . grad W_ij."""
-    return _divergence(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, ux, uy, 1.0)
+    return _divergence(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, ux, uy, 1.0,
+                       np.ones(pairs.n, np.bool_))
 
 
 def laplacian_brookshaw(pairs, vol, p, include=None):

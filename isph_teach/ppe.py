@@ -8,9 +8,12 @@ Unknowns: the pressure of every particle, fluid and wall. Rows:
 * fluid rows, ``delta-isph``: the same plus :math:`-\delta\,(L\{p\} - D^+\{G^-\{p\}\})`,
   which is :math:`-\delta \sum_j \omega_j \psi_{ij}\cdot\nabla W_{ij}` of eqs. (11)-(12),
   implicit in :math:`p^{n+1}`;
-* fluid rows, ``brookshaw-isph``: :math:`-L\{p\} = -\frac{\rho}{\Delta t} D^-\{u^*\}`, except
-  free-surface particles, which get :math:`p = 0`;
-* wall rows: the extrapolation of :mod:`isph_teach.walls`;
+* fluid rows, ``brookshaw-isph``: :math:`-L\{p\} = -\frac{\rho}{\Delta t} D^-_f\{u^*\}`
+  (divergence over fluid neighbours), except free-surface particles, which get
+  :math:`p = 0`;
+* wall rows: the extrapolation of :mod:`isph_teach.walls` (for Brookshaw with u*/dt in
+  place of g: the Neumann condition of the projection, since L is not D-G and the walls'
+  zero velocity cannot enter through the divergence consistently);
 * every other particle (isolated fluid particles, walls away from the fluid):
   :math:`p = 0`, with its column removed too (its value is known),
   which keeps a symmetric fluid block symmetric.
@@ -47,7 +50,8 @@ def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
     products of the operator matrices; slow, kept as the readable reference).
     """
     n = pairs.n
-    div = divergence_minus(pairs, vol, ux, uy)
+    # Brookshaw: walls enter through their Neumann rows, not through the divergence
+    div = divergence_minus(pairs, vol, ux, uy, is_fluid if kind == "brookshaw" else None)
     has_nbr = np.diff(pairs.start) > 0
     if surface is None:
         surface = np.zeros(n, np.bool_)
@@ -58,7 +62,8 @@ def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
     b = np.where(solve_rows, -(rho / dt) * div, 0.0)
     walls_active = bool(np.any(level > 0))
     if walls_active:
-        rows, cols, vals, rhs = wall_pressure_rows(pairs, level, is_fluid, rho, g)
+        accel = (ux / dt, uy / dt) if kind == "brookshaw" else None
+        rows, cols, vals, rhs = wall_pressure_rows(pairs, level, is_fluid, rho, g, accel)
         b = b + rhs
     else:
         rows = cols = np.zeros(0, np.int64)

@@ -4,14 +4,15 @@
 ``delta-isph``      eq. (8) diffusive momentum term (``alpha``) and the implicit delta term in
                     the pressure equation, eqs. (11)-(12) (``delta``).
 ``brookshaw-isph``  the "usual ISPH": Brookshaw Laplacian, p = 0 on detected free-surface
-                    particles, G- velocity correction and particle shifting.
+                    particles, Neumann wall rows, renormalised G- velocity correction and
+                    particle shifting.
 
 One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 and 8 restored):
 
 1. r* = r^n + dt u^n, neighbours at r*;
 2. u* = u^n + dt (nu L{u^n} + g [+ eq. 8 term]);
 3. solve the pressure system of :mod:`isph_teach.ppe` at r*;
-4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+ or, for Brookshaw, G-);
+4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+ or, for Brookshaw, renormalised G-);
 5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
 """
 import math
@@ -157,7 +158,12 @@ def advance(state, model, scheme, dt):
     state.p[:] = p
     # 4. velocity correction (eq. 6, with dt), fluid only
     if kind == "brookshaw":
+        # renormalised G-: on a truncated (free-surface) support plain G- gives about half
+        # the gradient, the surface layer then sinks into the next one and stops being
+        # detected as surface (measured: the hydrostatic tank lost its surface in 0.25 s)
         gx, gy = op.gradient_minus(pairs, vol, p)
+        L = op.renormalisation_matrices(pairs, vol)
+        gx, gy = L[:, 0] * gx + L[:, 1] * gy, L[:, 2] * gx + L[:, 3] * gy
     else:
         gx, gy = op.gradient_plus(pairs, vol, p)
     state.ux[:] = np.where(f, ux_s - dt / model.rho * gx, 0.0)

@@ -43,7 +43,7 @@ def wall_levels(start, nbr, is_fluid, need_level2):
 
 
 @njit(**JIT_FLAGS)
-def _wall_rows(start, nbr, rx, ry, w, level, is_fluid, rho, gx, gy):
+def _wall_rows(start, nbr, rx, ry, w, level, is_fluid, rho, gx, gy, ax, ay):
     n = len(start) - 1
     count = 0
     for i in range(n):
@@ -69,7 +69,10 @@ def _wall_rows(start, nbr, rx, ry, w, level, is_fluid, rho, gx, gy):
                 vals[m] = -w[k]
                 m += 1
                 wsum += w[k]
-                s += w[k] * (gx * rx[k] + gy * ry[k])
+                if level[i] == 1:
+                    s += w[k] * (ax[j] * rx[k] + ay[j] * ry[k])
+                else:
+                    s += w[k] * (gx * rx[k] + gy * ry[k])
         for q in range(first, m):
             vals[q] /= wsum
         rows[m] = i
@@ -80,10 +83,19 @@ def _wall_rows(start, nbr, rx, ry, w, level, is_fluid, rho, gx, gy):
     return rows[:m], cols[:m], vals[:m], rhs
 
 
-def wall_pressure_rows(pairs, level, is_fluid, rho, g):
-    """COO triplets (rows, cols, values) and right-hand side of the wall rows."""
+def wall_pressure_rows(pairs, level, is_fluid, rho, g, accel=None):
+    """COO triplets (rows, cols, values) and right-hand side of the wall rows.
+
+    ``accel`` (ax, ay per particle) replaces g in the level-1 rows by a per-fluid-particle
+    vector: the Brookshaw scheme passes u*/dt, which makes the row the discrete Neumann
+    condition dp/dn = (rho/dt) u*.n of the projection (it reduces to Adami's g at rest).
+    """
+    gx, gy = float(g[0]), float(g[1])
+    if accel is None:
+        accel = (np.full(pairs.n, gx), np.full(pairs.n, gy))
     return _wall_rows(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.w, level,
-                      is_fluid, rho, float(g[0]), float(g[1]))
+                      is_fluid, rho, gx, gy, np.ascontiguousarray(accel[0], dtype=np.float64),
+                      np.ascontiguousarray(accel[1], dtype=np.float64))
 
 
 def wall_layers_needed(h, dx, reach):

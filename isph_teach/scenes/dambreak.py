@@ -95,5 +95,27 @@ class DamBreakScene(Scene):
         # one sample per 0.1 of T (and the last one)
         keep = np.r_[True, np.diff(np.floor(T / 0.1)) > 0]
         keep[-1] = True
-        return {"front_positions": [[round(float(t), 4), round(float(z), 4)]
-                                    for t, z in zip(T[keep], Z[keep])]}
+        out = {"front_positions": [[round(float(t), 4), round(float(z), 4)]
+                                   for t, z in zip(T[keep], Z[keep])]}
+        if self.aspect == 2.0:
+            out.update(self._reference_fronts(T, Z))
+        return out
+
+    @staticmethod
+    def _reference_fronts(T, Z):
+        """Front against K&O's MPS computation and Martin & Moyce (T <= 2.8), if found."""
+        from ..reference import front_comparison
+        out = {}
+        for key, name, field in (("front_vs_mps_max_abs_dZ", "koshizuka-oka-mps", "difference"),
+                                 ("front_vs_martin_moyce_relative",
+                                  "martin-moyce-2.25in", "relative")):
+            try:
+                cmp = front_comparison(T, Z, name, t_max=2.8)
+            except FileNotFoundError:
+                continue
+            if len(cmp["T"]):
+                v = cmp[field]
+                out[key] = (float(np.max(np.abs(v))) if field == "difference"
+                            else [[round(float(t), 3), round(float(x), 4)]
+                                  for t, x in zip(cmp["T"], v)])
+        return out
