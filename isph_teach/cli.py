@@ -64,7 +64,12 @@ def build_parser():
     g = r.add_mutually_exclusive_group()
     g.add_argument("--dt", type=_positive("--dt"), help="fixed time step [s]")
     g.add_argument("--cfl", type=_positive("--cfl"), help="advective constant C_u of the dt rule")
-    r.add_argument("--shifting", choices=("on", "off"), help="particle shifting (default: scheme's)")
+    r.add_argument("--shifting", choices=("on", "off"),
+                   help="particle shifting (default: the scheme's, or the scene's recommendation)")
+    r.add_argument("--shifting-coefficient", type=float, metavar="A",
+                   help="A in dr = -A h |u| dt grad C (default 2, or the scene's)")
+    r.add_argument("--shifting-correct-velocity", choices=("on", "off"),
+                   help="Taylor-correct the velocity of a shifted particle")
     r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
     r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="jacobi")
     r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,
@@ -120,8 +125,11 @@ def cmd_run(args):
         solver = SolverSettings(method=args.solver, preconditioner=args.preconditioner,
                                 rtol=args.rtol)
         shifting = None if args.shifting is None else args.shifting == "on"
+        correct = (None if args.shifting_correct_velocity is None
+                   else args.shifting_correct_velocity == "on")
         scheme = SchemeConfig(name=args.scheme, delta=args.delta, alpha=args.alpha,
-                              shifting=shifting, solver=solver)
+                              shifting=shifting, shifting_coefficient=args.shifting_coefficient,
+                              shifting_correct_velocity=correct, solver=solver).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))
     except ValueError as exc:

@@ -16,7 +16,7 @@ One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 
 5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
 """
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -38,8 +38,12 @@ class SchemeConfig:
 
     delta: coefficient of the implicit PPE diffusion, eq. (11) (dimensionless, >= 0);
     alpha: coefficient of the momentum diffusion, eq. (8) (dimensionless, >= 0);
-    shifting: particle shifting (Skillen et al. 2013), default on only for brookshaw-isph;
-    shifting_coefficient: A in dr = -A h |u| dt grad C;
+    shifting: particle shifting (Skillen et al. 2013, :mod:`isph_teach.shifting`); None means
+    "the default": on for brookshaw-isph, off for the others, unless the scene recommends
+    shifting (taylor-green does; see :meth:`resolved`);
+    shifting_coefficient: A in dr = -A h |u| dt grad C (None: 2, or the scene's value);
+    shifting_correct_velocity: Taylor-correct the velocity to the shifted position
+    (None: off, or the scene's value);
     free_surface_threshold: a particle with div r below it is a free-surface particle
     (2 in a full 2D support; Lee et al. 2008 use 1.5); used by brookshaw-isph's p = 0
     condition and by shifting;
@@ -50,7 +54,8 @@ class SchemeConfig:
     delta: float | None = None
     alpha: float | None = None
     shifting: bool | None = None
-    shifting_coefficient: float = 2.0
+    shifting_coefficient: float | None = None
+    shifting_correct_velocity: bool | None = None
     free_surface_threshold: float = 1.5
     renormalise: bool = False
     solver: SolverSettings = field(default_factory=SolverSettings)
@@ -73,16 +78,31 @@ class SchemeConfig:
                 )
             if v > 10:
                 raise ValueError(f"{key} = {v} is far outside the useful range 0 ... 1")
-        if self.shifting is None:
-            object.__setattr__(self, "shifting", self.name == "brookshaw-isph")
         if not (0 < self.free_surface_threshold < 2):
             raise ValueError(
                 f"free_surface_threshold must be in (0, 2), got {self.free_surface_threshold}"
             )
-        if not (0 <= self.shifting_coefficient <= 10):
-            raise ValueError(
-                f"shifting_coefficient must be in [0, 10], got {self.shifting_coefficient}"
-            )
+        a = self.shifting_coefficient
+        if a is not None and not (isinstance(a, (int, float)) and math.isfinite(a)
+                                  and 0 < a <= 50):
+            raise ValueError(f"shifting_coefficient must be a number in (0, 50], got {a!r}")
+
+    def resolved(self, scene=None):
+        """This configuration with every "default" (None) switch made explicit.
+
+        Shifting left at None follows the scene's ``recommended_shifting`` (a dict of
+        shifting, shifting_coefficient, shifting_correct_velocity) when it has one, otherwise
+        the scheme's default (on for brookshaw-isph only, A = 2, no velocity correction).
+        Values the user set are never overridden.
+        """
+        rec = getattr(scene, "recommended_shifting", None) if self.shifting is None else None
+        base = rec or {"shifting": self.name == "brookshaw-isph",
+                       "shifting_coefficient": 2.0, "shifting_correct_velocity": False}
+        defaults = {"shifting_coefficient": 2.0, "shifting_correct_velocity": False, **base}
+        changes = {k: defaults[k] for k in ("shifting", "shifting_coefficient",
+                                           "shifting_correct_velocity")
+                   if getattr(self, k) is None}
+        return replace(self, **changes) if changes else self
 
     @property
     def wall_reach(self):
@@ -90,9 +110,13 @@ class SchemeConfig:
         return 2 if self.delta > 0 else 1
 
     def describe(self):
+        text = self.name
         if self.name == "delta-isph":
-            return f"delta-isph (delta={self.delta:g}, alpha={self.alpha:g})"
-        return self.name
+            text = f"delta-isph (delta={self.delta:g}, alpha={self.alpha:g})"
+        if self.shifting and self.name != "brookshaw-isph":
+            text += f" + shifting (A={self.shifting_coefficient:g}" + (
+                ", velocity corrected)" if self.shifting_correct_velocity else ")")
+        return text
 
 
 @dataclass
@@ -112,7 +136,11 @@ class StepRecord:
 
 
 def advance(state, model, scheme, dt):
-    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels)."""
+    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
+
+    ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does."""
+    if scheme.shifting is None:
+        raise ValueError("advance() needs a resolved SchemeConfig: call scheme.resolved(scene)")
     f = state.is_fluid
     vol = state.vol
     un_x, un_y = state.ux.copy(), state.uy.copy()
@@ -139,7 +167,8 @@ def advance(state, model, scheme, dt):
     ux_s = np.where(f, un_x + dt * ax, 0.0)
     uy_s = np.where(f, un_y + dt * ay, 0.0)
     # 3. pressure equation
-    needs_surface = scheme.name == "brookshaw-isph" or scheme.shifting
+    # a closed (periodic) box has no free surface to look for
+    needs_surface = (scheme.name == "brookshaw-isph" or scheme.shifting) and not model.closed_box
     surface = None
     if needs_surface:
         surface = f & (op.position_divergence(pairs, vol) < scheme.free_surface_threshold)
@@ -173,7 +202,8 @@ def advance(state, model, scheme, dt):
     state.y[f] += dt * (state.uy[f] - un_y[f])
     div_new = op.divergence_minus(pairs, vol, state.ux, state.uy)
     if scheme.shifting:
-        shift_positions(state, pairs, model, scheme, dt, surface)
+        shift_positions(state, pairs, model, scheme.shifting_coefficient, dt, surface,
+                        scheme.shifting_correct_velocity)
     model.wrap(state)
     state.t += dt
     state.step += 1

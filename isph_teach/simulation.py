@@ -82,6 +82,10 @@ class Result:
             "delta": self.scheme.delta,
             "alpha": self.scheme.alpha,
             "shifting": self.scheme.shifting,
+            "shifting_coefficient": self.scheme.shifting_coefficient
+            if self.scheme.shifting else None,
+            "shifting_correct_velocity": self.scheme.shifting_correct_velocity
+            if self.scheme.shifting else None,
             "resolution": self.scene.resolution,
             "n_fluid": s.n_fluid,
             "n_wall": s.n - s.n_fluid,
@@ -146,6 +150,7 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
         scheme = SchemeConfig(name=scheme, **scheme_options)
     elif scheme_options:
         raise ValueError("give scheme options either in SchemeConfig or as keywords, not both")
+    scheme = scheme.resolved(scene)
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a positive number of seconds, got {t_end!r}")
     if int(max_ppe_failures) < 1:
