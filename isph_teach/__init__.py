@@ -10,9 +10,9 @@ ISPH scheme". Quick start::
 from .linear_solvers import SolverSettings, solve_linear
 from .scenes import SCENES, make_scene
 from .schemes import SCHEMES, SchemeConfig
-from .simulation import Result, run
+from .simulation import Result, resume, run
 from .timestep import TimeStepRule
 
-__all__ = ["run", "Result", "make_scene", "SCENES", "SCHEMES", "SchemeConfig",
+__all__ = ["run", "resume", "Result", "make_scene", "SCENES", "SCHEMES", "SchemeConfig",
            "SolverSettings", "solve_linear", "TimeStepRule"]
 __version__ = "0.1.0"

@@ -78,8 +78,17 @@ def build_parser():
                    help="override a scene parameter (repeatable)")
     r.add_argument("--snapshot-every", type=_positive("--snapshot-every"),
                    help="simulated seconds between snapshots (default t_end/10)")
+    r.add_argument("--checkpoint-every", type=_positive("--checkpoint-every"), metavar="SECONDS",
+                   help="write a restartable checkpoint every SECONDS of simulated time")
+    r.add_argument("--max-ppe-failures", type=int, default=5,
+                   help="stop after this many unconverged pressure solves")
     r.add_argument("--out", help="output directory (default runs/SCENE-SCHEME-RES)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
+    c = sub.add_parser("resume", help="continue a run from its latest checkpoint")
+    c.add_argument("path", help="run directory (or one checkpoint file)")
+    c.add_argument("--t-end", type=_positive("--t-end"), help="new end time [s] (default: the run's)")
+    c.add_argument("--out", help="output directory (default: the run directory)")
+    c.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     sub.add_parser("scenes", help="list scenes and their parameters")
     return p
 
@@ -132,6 +141,8 @@ def cmd_run(args):
                               shifting_correct_velocity=correct, solver=solver).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))
+        if args.max_ppe_failures < 1:
+            raise ValueError(f"--max-ppe-failures must be >= 1, got {args.max_ppe_failures}")
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     out = args.out or os.path.join("runs", f"{args.scene}-{args.scheme}-{args.resolution:g}")
@@ -142,7 +153,36 @@ def cmd_run(args):
         if args.quiet:
             warnings.simplefilter("ignore", RuntimeWarning)
         result = run(scene, scheme, t_end=args.t_end, timestep=rule, out_dir=out,
-                     snapshot_every=args.snapshot_every, progress=not args.quiet)
+                     snapshot_every=args.snapshot_every, progress=not args.quiet,
+                     checkpoint_every=args.checkpoint_every,
+                     max_ppe_failures=args.max_ppe_failures)
+    return _report(result)
+
+
+def cmd_resume(args):
+    from .simulation import resume
+    if not os.path.exists(args.path):
+        raise UsageError(f"{args.path!r} does not exist; give a run directory written with "
+                         f"--checkpoint-every, or one of its checkpoints/*.pkl files")
+    try:
+        from .checkpoint import latest_checkpoint
+        if os.path.isdir(args.path):
+            latest_checkpoint(args.path)
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    with warnings.catch_warnings():
+        if args.quiet:
+            warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            result = resume(args.path, t_end=args.t_end, out_dir=args.out,
+                            progress=not args.quiet)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    return _report(result)
+
+
+def _report(result):
+    scheme = result.scheme
     s = result.summary()
     print(f"{s['scene']} / {scheme.describe()} / resolution {s['resolution']:g}: "
           f"{s['n_fluid']} fluid + {s['n_wall']} wall particles")
@@ -159,6 +199,8 @@ def main(argv=None):
     try:
         if args.command == "scenes":
             return cmd_scenes()
+        if args.command == "resume":
+            return cmd_resume(args)
         return cmd_run(args)
     except UsageError as exc:
         print(f"isph-teach: error: {exc}", file=sys.stderr)
@@ -166,7 +208,9 @@ def main(argv=None):
     except Exception as exc:  # a failed run: the summary on disk says "failed"
         from .errors import SimulationError
         if isinstance(exc, SimulationError):
-            print(f"isph-teach: run failed: {exc}", file=sys.stderr)
+            saved = getattr(exc, "last_good_snapshot", None)
+            where = f"; last good state saved in {saved}" if saved else ""
+            print(f"isph-teach: run failed: {exc}{where}", file=sys.stderr)
             return 1
         raise
 

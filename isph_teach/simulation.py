@@ -5,6 +5,7 @@
 >>> result.summary()["pressure_noise"]                                    # doctest: +SKIP
 """
 import math
+import os
 import time
 import warnings
 from dataclasses import asdict
@@ -38,7 +39,9 @@ class Result:
         self.wall_seconds = 0.0
         self.compile_seconds = 0.0
         self.interrupted = False
-        self.failure = None
+        self.failure = None        # message of the SimulationError that stopped the run
+        self.failure_step = None
+        self.failure_t = None
         self.volume_start = None
         self.volume_end = None
         self.out_dir = None
@@ -113,6 +116,10 @@ class Result:
         }
         if self.failure:
             out["error"] = self.failure
+            out["failure_step"] = self.failure_step
+            out["failure_t"] = self.failure_t
+            out["last_good_step"] = s.step
+            out["last_good_t"] = s.t
         else:
             out.update(self.scene.metrics(self))
         return out
@@ -124,7 +131,7 @@ class Result:
 
 def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None,
         snapshot_every=None, out_dir=None, progress=False, max_ppe_failures=5,
-        params=None, **scheme_options):
+        params=None, checkpoint_every=None, max_speed_factor=10.0, **scheme_options):
     """Run ``scene`` (a Scene or a scene name) under ``scheme`` (a SchemeConfig or a name).
 
     Parameters
@@ -137,10 +144,18 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     progress : show a progress bar (tqdm) when the run lasts more than two seconds.
     max_ppe_failures : raise PressureSolveFailed after this many unconverged solves.
     params : dict of scene parameters (with a scene name).
+    checkpoint_every : simulated seconds between checkpoints (complete restartable states,
+        ``out_dir/checkpoints/NNNNNN.pkl``; needs ``out_dir``); see :func:`resume`.
+    max_speed_factor : a fluid speed above this many times the scene's velocity scale
+        (the larger of its own scale and sqrt(pressure scale / rho)) stops the run.
     scheme_options : delta=, alpha=, shifting=, solver=SolverSettings(...), ...
 
     Returns a :class:`Result`. A KeyboardInterrupt ends the run early: the result keeps
-    what was computed (``result.interrupted`` is True) and outputs are still written.
+    what was computed up to the last completed step (``result.interrupted`` is True) and
+    the outputs are still written. A run that goes wrong (NaN, a particle leaving the
+    domain, a runaway speed, repeated pressure-solve failures) raises SimulationError at
+    the first bad step; the result written to ``out_dir`` then holds the last good state
+    (as its final snapshot) and a summary with ``status = "failed"``.
     """
     if not isinstance(scene, Scene):
         if resolution is None:
@@ -151,84 +166,173 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     elif scheme_options:
         raise ValueError("give scheme options either in SchemeConfig or as keywords, not both")
     scheme = scheme.resolved(scene)
-    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end must be a positive number of seconds, got {t_end!r}")
+    _check_positive("t_end", t_end)
     if int(max_ppe_failures) < 1:
         raise ValueError(f"max_ppe_failures must be >= 1, got {max_ppe_failures!r}")
+    _check_positive("max_speed_factor", max_speed_factor)
+    if snapshot_every is not None:
+        _check_positive("snapshot_every", snapshot_every)
+    if checkpoint_every is not None:
+        _check_positive("checkpoint_every", checkpoint_every)
+        if out_dir is None:
+            raise ValueError("checkpoint_every needs an out_dir to write the checkpoints to")
     timestep = timestep or TimeStepRule()
     layers = wall_layers_needed(scene.h, scene.dx, scheme.wall_reach)
     model, state = scene.build(layers)
     result = Result(scene, scheme, model, state, t_end)
-    probe_set = ProbeSet(*scene.probes())
-    snapshot_every = snapshot_every or t_end / 10.0
     result.volume_start = interior_kernel_sum(state, model)
+    loop = TimeLoop(result, timestep, t_end, snapshot_every or t_end / 10.0,
+                    int(max_ppe_failures), checkpoint_every, max_speed_factor)
     result._record(None, None, None)
-    result._sample_probes(probe_set)
+    result._sample_probes(loop.probe_set)
     result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
-    next_snap = snapshot_every
-    bar = _progress_bar(t_end) if progress else None
-    failures = 0
-    t0 = time.perf_counter()
-    try:
-        while state.t < t_end * (1 - 1e-12):
-            f = state.is_fluid
-            # eq. (9)'s pressure velocity sqrt(|p| / rho) counts as a velocity scale too
-            umax = max(float(np.max(np.hypot(state.ux[f], state.uy[f]))), model.velocity_scale,
-                       math.sqrt(float(np.max(np.abs(state.p[f]))) / model.rho))
-            dt = timestep(model.sigma, umax, model.nu, model.g_abs)
-            dt = min(dt, t_end - state.t) if t_end - state.t > 1e-3 * dt else dt
-            step_start = time.perf_counter()
-            rec, ctx_pairs, level = advance(state, model, scheme, dt)
-            if len(result.history) == 0:
-                # the first step pays numba's compilation (from cache: loading)
-                result.compile_seconds = time.perf_counter() - step_start
-            if not rec.ppe_converged:
-                failures += 1
-                warnings.warn(
-                    f"pressure solve did not converge at step {rec.step} (t = {rec.t:.4g} s): "
-                    f"{rec.ppe_iterations} iterations, relative residual {rec.ppe_residual:.2e}",
-                    RuntimeWarning, stacklevel=2)
-            _check_state(state, model, rec)
-            result._record(rec, ctx_pairs, level)
-            result._sample_probes(probe_set)
-            if failures >= max_ppe_failures:
-                raise PressureSolveFailed(
-                    f"the pressure solve failed {failures} times (limit max_ppe_failures = "
-                    f"{max_ppe_failures}); try a smaller time step (--cfl), another "
-                    f"preconditioner or a larger maxiter", rec.step, rec.t)
-            if state.t >= next_snap * (1 - 1e-9) or state.t >= t_end * (1 - 1e-12):
-                result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
-                next_snap += snapshot_every
+    return loop.go(out_dir, progress)
+
+
+def resume(path, *, t_end=None, out_dir=None, progress=False):
+    """Continue a run from a checkpoint written with ``checkpoint_every``.
+
+    ``path`` is a checkpoint file or a run directory (its latest checkpoint is used).
+    ``t_end`` may extend the run; ``out_dir`` defaults to the run directory. The result
+    is bit for bit the one the uninterrupted run gives (timings aside).
+    """
+    from .checkpoint import load_checkpoint
+    loop, run_dir = load_checkpoint(path)
+    if t_end is not None:
+        _check_positive("t_end", t_end)
+        if t_end <= loop.result.state.t:
+            raise ValueError(f"t_end = {t_end:g} s is not after the checkpoint's time "
+                             f"{loop.result.state.t:g} s")
+        loop.t_end = t_end
+        loop.result.t_end_requested = t_end
+    return loop.go(out_dir or run_dir, progress)
+
+
+def _check_positive(name, value):
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+class TimeLoop:
+    """The time loop and everything it needs to continue later (a checkpoint pickles it)."""
+
+    def __init__(self, result, timestep, t_end, snapshot_every, max_ppe_failures,
+                 checkpoint_every, max_speed_factor):
+        self.result = result
+        self.timestep = timestep
+        self.t_end = t_end
+        self.snapshot_every = snapshot_every
+        self.next_snap = snapshot_every
+        self.max_ppe_failures = max_ppe_failures
+        self.failures = 0
+        self.checkpoint_every = checkpoint_every
+        self.next_checkpoint = checkpoint_every
+        m = result.model
+        self.speed_limit = max_speed_factor * max(m.velocity_scale,
+                                                  math.sqrt(m.pressure_scale / m.rho))
+        self.probe_set = ProbeSet(*result.scene.probes())
+
+    def _dt(self):
+        state, model = self.result.state, self.result.model
+        f = state.is_fluid
+        # eq. (9)'s pressure velocity sqrt(|p| / rho) counts as a velocity scale too
+        umax = max(float(np.max(np.hypot(state.ux[f], state.uy[f]))), model.velocity_scale,
+                   math.sqrt(float(np.max(np.abs(state.p[f]))) / model.rho))
+        dt = self.timestep(model.sigma, umax, model.nu, model.g_abs)
+        left = self.t_end - state.t
+        return min(dt, left) if left > 1e-3 * dt else dt
+
+    def go(self, out_dir, progress):
+        result = self.result
+        bar = _progress_bar(self.t_end, result.state.t) if progress else None
+        self._compile_now = 0.0
+        t0 = time.perf_counter()
+        good = result.state.copy()
+        try:
+            while result.state.t < self.t_end * (1 - 1e-12):
+                self._one_step(t0)
+                good = result.state.copy()
+                if bar is not None:
+                    bar.update(result.history[-1].dt)
+                if (self.checkpoint_every is not None
+                        and result.state.t >= self.next_checkpoint * (1 - 1e-9)):
+                    self.next_checkpoint += self.checkpoint_every
+                    if result.state.t < self.t_end * (1 - 1e-12):
+                        from .checkpoint import write_checkpoint
+                        write_checkpoint(self, out_dir)
+        except KeyboardInterrupt:
+            result.state = good
+            result.interrupted = True
+            where = f"; outputs in {os.path.abspath(out_dir)}" if out_dir is not None else ""
+            warnings.warn(f"run interrupted at t = {good.t:.4g} s after {len(result.history)} "
+                          f"steps; the result holds what was computed so far{where}",
+                          stacklevel=3)
+        except SimulationError as exc:
+            result.state = good
+            result.failure = str(exc)
+            result.failure_step, result.failure_t = exc.step, exc.t
+            if not result.snapshots or result.snapshots[-1]["step"] != good.step:
+                result.snapshots.append({k: np.copy(v) for k, v in good.arrays().items()})
+            result.wall_seconds += time.perf_counter() - t0 - self._compile_now
+            result.volume_end = interior_kernel_sum(good, result.model)
+            if out_dir is not None:
+                from .output import write_run
+                write_run(result, out_dir)
+                exc.last_good_snapshot = os.path.join(result.out_dir, "snapshots",
+                                                      f"{good.step:06d}.npz")
+            raise
+        finally:
             if bar is not None:
-                bar.update(dt)
-    except KeyboardInterrupt:
-        result.interrupted = True
-        warnings.warn(f"run interrupted at t = {state.t:.4g} s after {len(result.history)} "
-                      "steps; the result holds what was computed so far", stacklevel=2)
-    except SimulationError as exc:
-        result.failure = str(exc)
-        result.wall_seconds = time.perf_counter() - t0
+                bar.close()
+        result.wall_seconds += time.perf_counter() - t0 - self._compile_now
+        result.volume_end = interior_kernel_sum(result.state, result.model)
         if out_dir is not None:
             from .output import write_run
             write_run(result, out_dir)
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    result.wall_seconds = time.perf_counter() - t0 - result.compile_seconds
-    result.volume_end = interior_kernel_sum(state, model)
-    if out_dir is not None:
-        from .output import write_run
-        write_run(result, out_dir)
-    return result
+        return result
+
+    def _one_step(self, t0):
+        result = self.result
+        state, model = result.state, result.model
+        dt = self._dt()
+        step_start = time.perf_counter()
+        rec, ctx_pairs, level = advance(state, model, result.scheme, dt)
+        if len(result.history) == 0:
+            # the first step pays numba's compilation (from cache: loading)
+            result.compile_seconds = time.perf_counter() - step_start
+            self._compile_now = result.compile_seconds
+        if not rec.ppe_converged:
+            self.failures += 1
+            warnings.warn(
+                f"pressure solve did not converge at step {rec.step} (t = {rec.t:.4g} s): "
+                f"{rec.ppe_iterations} iterations, relative residual {rec.ppe_residual:.2e}",
+                RuntimeWarning, stacklevel=4)
+        _check_state(state, model, rec, self.speed_limit)
+        if self.failures >= self.max_ppe_failures:
+            raise PressureSolveFailed(
+                f"the pressure solve failed {self.failures} times (limit max_ppe_failures = "
+                f"{self.max_ppe_failures}); try a smaller time step (--cfl), another "
+                f"preconditioner or a larger maxiter", rec.step, rec.t)
+        result._record(rec, ctx_pairs, level)
+        result._sample_probes(self.probe_set)
+        if state.t >= self.next_snap * (1 - 1e-9) or state.t >= self.t_end * (1 - 1e-12):
+            result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
+            self.next_snap += self.snapshot_every
 
 
-def _check_state(state, model, rec):
+def _check_state(state, model, rec, speed_limit=math.inf):
     f = state.is_fluid
     if not np.all(np.isfinite(state.p)):
         raise SimulationError("pressure became NaN or infinite", rec.step, rec.t)
     if not (np.all(np.isfinite(state.ux[f])) and np.all(np.isfinite(state.uy[f]))):
         raise SimulationError("velocity became NaN or infinite", rec.step, rec.t)
+    speed = float(np.max(np.hypot(state.ux[f], state.uy[f]))) if f.any() else 0.0
+    if speed > speed_limit:
+        raise SimulationError(f"the fluid speed ran away: max |u| = {speed:.3g} m/s, above the "
+                              f"bound {speed_limit:.3g} m/s (max_speed_factor times the "
+                              f"scene's velocity scale); try a smaller --cfl or --dt", rec.step,
+                              rec.t)
     x0, x1, y0, y1 = model.domain
     out = f & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))
     if out.any():
@@ -236,7 +340,7 @@ def _check_state(state, model, rec):
                               f"[{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]", rec.step, rec.t)
 
 
-def _progress_bar(t_end):
+def _progress_bar(t_end, t_start=0.0):
     from tqdm.auto import tqdm
-    return tqdm(total=t_end, unit="s", delay=2.0, mininterval=0.5,
+    return tqdm(total=t_end, initial=t_start, unit="s", delay=2.0, mininterval=0.5,
                 bar_format="{l_bar}{bar}| t = {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")

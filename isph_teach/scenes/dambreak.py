@@ -69,7 +69,7 @@ class DamBreakScene(Scene):
         wx, wy = tank_walls(0.0, self.length, 0.0, top, dx, wall_layers)
         hyd = lambda y: self.rho * self.g * np.maximum(self.column_height - y, 0.0)  # noqa: E731
         state = make_state((fx, fy), (0 * fx, 0 * fy), hyd(fy), (wx, wy), 0 * wx, dx)
-        m = 10 * dx * wall_layers
+        m = dx * wall_layers   # a fluid particle beyond the wall particles went through
         model = Model(dx=dx, h=self.h, kernel=self.kernel, rho=self.rho, nu=self.nu,
                       g=(0.0, -self.g), periodic=None, has_walls=True, no_slip=True,
                       closed_box=False,

@@ -40,7 +40,7 @@ class HydrostaticScene(Scene):
         wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers)
         state = make_state((fx, fy), (0 * fx, 0 * fy), self.exact_pressure(fy),
                            (wx, wy), self.exact_pressure(wy), dx)
-        m = 10 * dx * wall_layers
+        m = dx * wall_layers   # a fluid particle beyond the wall particles went through
         model = Model(dx=dx, h=self.h, kernel=self.kernel, rho=self.rho, nu=self.nu,
                       g=(0.0, -self.g), periodic=None, has_walls=True, no_slip=True,
                       closed_box=False, velocity_scale=0.0,
