@@ -90,6 +90,8 @@ def build_parser():
     c.add_argument("--out", help="output directory (default: the run directory)")
     c.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     sub.add_parser("scenes", help="list scenes and their parameters")
+    sub.add_parser("bench", help="benchmarks and scans (see 'isph-teach bench --help')",
+                   add_help=False)
     return p
 
 
@@ -195,6 +197,10 @@ def _report(result):
 
 
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["bench"]:
+        from .bench.__main__ import main as bench_main
+        return bench_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         if args.command == "scenes":

@@ -16,6 +16,7 @@ One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 
 5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
 """
 import math
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -135,10 +136,14 @@ class StepRecord:
     residual_history: list
 
 
-def advance(state, model, scheme, dt):
+def advance(state, model, scheme, dt, phases=None):
     """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
 
-    ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does."""
+    ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
+    ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
+    sums, matrix assembly, shifting) and "ppe_solve"."""
+    clock = time.perf_counter
+    t_start = clock()
     if scheme.shifting is None:
         raise ValueError("advance() needs a resolved SchemeConfig: call scheme.resolved(scene)")
     f = state.is_fluid
@@ -149,6 +154,7 @@ def advance(state, model, scheme, dt):
     state.y[f] += dt * un_y[f]
     model.wrap(state)
     pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic)
+    t_pairs = clock()
     # 2. velocity prediction (eqs. 2, 8)
     ax = np.zeros(state.n)
     ay = np.zeros(state.n)
@@ -178,9 +184,11 @@ def advance(state, model, scheme, dt):
     system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
                       delta=scheme.delta, renormalise=scheme.renormalise,
                       surface=surface if kind == "brookshaw" else None)
+    t_solve = clock()
     p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, state.p),
                            settings=scheme.solver, symmetric=system.symmetric,
                            mean_gauge=model.closed_box)
+    t_solved = clock()
     p[system.fixed] = 0.0
     if model.closed_box:
         p[f] -= p[f].mean()
@@ -207,6 +215,11 @@ def advance(state, model, scheme, dt):
     model.wrap(state)
     state.t += dt
     state.step += 1
+    if phases is not None:
+        t_end = clock()
+        for key, sec in (("neighbours", t_pairs - t_start), ("ppe_solve", t_solved - t_solve),
+                         ("operators", (t_solve - t_pairs) + (t_end - t_solved))):
+            phases[key] = phases.get(key, 0.0) + sec
     rec = StepRecord(
         step=state.step, t=state.t, dt=dt, ppe_iterations=info.iterations,
         ppe_residual=info.residual, ppe_converged=info.converged, ppe_method=info.method,

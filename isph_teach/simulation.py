@@ -38,6 +38,7 @@ class Result:
         self.snapshots = []        # list of dicts of arrays
         self.wall_seconds = 0.0
         self.compile_seconds = 0.0
+        self.phase_seconds = {}    # seconds per phase of advance(), first step excluded
         self.interrupted = False
         self.failure = None        # message of the SimulationError that stopped the run
         self.failure_step = None
@@ -99,6 +100,7 @@ class Result:
             "compile_seconds": self.compile_seconds,
             "us_per_particle_step": (1e6 * self.wall_seconds / max(len(self.history), 1)
                                      / max(s.n_fluid, 1)),
+            **{f"seconds_{k}": v for k, v in sorted(self.phase_seconds.items())},
             "ppe_method": self.history[-1].ppe_method if self.history else None,
             "ppe_rtol": self.scheme.solver.rtol,
             "ppe_iterations_mean": float(np.mean(iters)) if len(iters) else 0.0,
@@ -297,8 +299,9 @@ class TimeLoop:
         state, model = result.state, result.model
         dt = self._dt()
         step_start = time.perf_counter()
-        rec, ctx_pairs, level = advance(state, model, result.scheme, dt)
+        rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds)
         if len(result.history) == 0:
+            result.phase_seconds.clear()     # the compile step counts in neither
             # the first step pays numba's compilation (from cache: loading)
             result.compile_seconds = time.perf_counter() - step_start
             self._compile_now = result.compile_seconds

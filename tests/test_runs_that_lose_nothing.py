@@ -15,7 +15,8 @@ TIMINGS = {"wall_seconds", "compile_seconds", "us_per_particle_step"}
 
 
 def _numbers(summary):
-    return {k: v for k, v in summary.items() if k not in TIMINGS}
+    return {k: v for k, v in summary.items()
+            if k not in TIMINGS and not k.startswith("seconds_")}
 
 
 def _final_snapshot(run_dir):

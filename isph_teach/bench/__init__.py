@@ -1,0 +1,10 @@
+"""Benchmarks and scans: ``python -m isph_teach.bench SUITE`` (also ``isph-teach bench SUITE``).
+
+Suites write a CSV, a PNG and ``machine.json`` under ``data/bench/`` (or ``--out``):
+
+* ``stability`` — where each scheme stays bounded, scanning CFL, delta, alpha, resolution
+  and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);
+* ``cost`` — microseconds per particle-step, split by phase, against N (:mod:`.cost`).
+
+Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
+"""

@@ -1,0 +1,45 @@
+"""``python -m isph_teach.bench SUITE [options]`` — see :mod:`isph_teach.bench`."""
+import argparse
+import os
+import sys
+
+SUITES = ("stability", "cost")
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="isph-teach bench",
+                                description="benchmarks and scans; results under data/bench/")
+    p.add_argument("suite", choices=SUITES)
+    p.add_argument("--out", default=os.path.join("data", "bench"), help="output directory")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes (one single-threaded run each)")
+    p.add_argument("--cases", nargs="+", help="subset of cases")
+    p.add_argument("--schemes", nargs="+", default=["isph", "delta-isph", "brookshaw-isph"])
+    p.add_argument("--full", action="store_true", help="the long version (resolution 128)")
+    p.add_argument("--quick", action="store_true", help="a tiny version (checks the plumbing)")
+    return p
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    args.argv = argv
+    if args.workers < 1:
+        print(f"isph-teach bench: error: --workers must be >= 1, got {args.workers}",
+              file=sys.stderr)
+        return 2
+    if args.suite == "stability":
+        from . import stability
+        if args.cases:
+            bad = [c for c in args.cases if c not in stability.CASES]
+            if bad:
+                print(f"isph-teach bench: error: unknown case(s) {bad}; choose from "
+                      f"{', '.join(stability.CASES)}", file=sys.stderr)
+                return 2
+        return stability.main(args)
+    from . import cost
+    return cost.main(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

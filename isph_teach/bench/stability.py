@@ -1,0 +1,208 @@
+"""Stability scan: where each scheme stays bounded (issue: stability at the extremes).
+
+One parameter moves at a time away from the defaults (CFL 0.3, delta = alpha = 0.02 for
+delta-isph, the case's resolution and viscosity). A point is **bounded** when the run
+reaches t_end with no SimulationError (no NaN, no particle through a wall or out of the
+domain, no runaway speed, fewer than ``max_ppe_failures`` unconverged pressure solves) and
+its kinetic energy never exceeds the case's energy scale
+``E = rho * fluid area * U^2`` (U the scene's velocity scale, or sqrt(p_scale / rho)).
+Each row also carries the case's error against its exact or reference answer.
+"""
+import csv
+import math
+import os
+
+CASES = {
+    # scene, base resolution, t_end, the error metric in summary.json, viscosity key
+    "hydrostatic": dict(scene="hydrostatic", resolution=16, t_end=1.0,
+                        error="hydrostatic_error"),
+    "dambreak": dict(scene="dambreak", resolution=16, t_end=0.15,   # T = 2.8
+                     error="front_vs_mps_max_abs_dZ"),
+    "taylor-green": dict(scene="taylor-green", resolution=25, t_end=0.5, error="decay_error"),
+}
+SCANS = {
+    "cfl": [0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0],
+    "delta": [0.0, 0.005, 0.02, 0.05, 0.1, 0.3, 1.0],
+    "alpha": [0.0, 0.02, 0.1, 0.3, 1.0],
+    "resolution": [8, 16, 32, 64],
+    "nu": [0.0, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1],
+}
+FULL_RESOLUTIONS = [8, 16, 32, 64, 128]
+SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
+
+
+def points(cases=None, schemes=SCHEMES, scans=None, full=False):
+    """The scan as a list of sweep points (dicts)."""
+    scans = dict(scans or SCANS)
+    if full:
+        scans["resolution"] = FULL_RESOLUTIONS
+    out = []
+    for case in cases or CASES:
+        c = CASES[case]
+        for scheme in schemes:
+            for param, values in scans.items():
+                if param in ("delta", "alpha") and scheme != "delta-isph":
+                    continue
+                for v in values:
+                    pt = dict(case=case, scheme=scheme, parameter=param, value=v,
+                              scene=c["scene"], resolution=c["resolution"], t_end=c["t_end"])
+                    if param == "cfl":
+                        pt["timestep"] = {"cfl": v}
+                    elif param in ("delta", "alpha"):
+                        pt["scheme_options"] = {param: v}
+                    elif param == "resolution":
+                        pt["resolution"] = v
+                    elif param == "nu":
+                        pt["params"] = ({"Re": 0.0 if v == 0 else 1.0 / v}
+                                        if case == "taylor-green" else {"nu": v})
+                    out.append(pt)
+    return out
+
+
+def classify(row):
+    """Add ``bounded`` (bool), ``reason`` and ``error_value`` to a sweep row."""
+    case = CASES[row["case"]]
+    if row.get("status") != "completed":
+        row["bounded"] = False
+        row["reason"] = row.get("error", row.get("status", "?"))
+        row["error_value"] = math.nan
+        return row
+    from ..scenes import make_scene
+    scene = make_scene(row["scene"], row["resolution"], **row.get("params", {}))
+    model, state = scene.build(1)
+    rho = model.rho
+    u = max(model.velocity_scale, math.sqrt(model.pressure_scale / rho))
+    energy = rho * state.n_fluid * model.dx**2 * u * u
+    row["energy_ratio"] = row["max_kinetic_energy"] / energy
+    row["bounded"] = bool(row["energy_ratio"] <= 1.0)
+    row["reason"] = "" if row["bounded"] else f"kinetic energy {row['energy_ratio']:.3g} E"
+    row["error_value"] = row.get(case["error"], math.nan)
+    return row
+
+
+COLUMNS = ("case", "scheme", "parameter", "value", "resolution", "t_end", "bounded", "reason",
+           "error_value", "steps", "ppe_iterations_mean", "ppe_failures", "energy_ratio",
+           "pressure_noise", "volume_change", "wall_seconds")
+
+
+def write_csv(rows, path, header_lines=()):
+    with open(path, "w", newline="") as fh:
+        for line in header_lines:
+            fh.write(f"# {line}\n")
+        w = csv.writer(fh)
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow([_fmt(r.get(k, "")) for k in COLUMNS])
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v).replace("\n", " ")
+
+
+def read_csv(path):
+    with open(path) as fh:
+        lines = [ln for ln in fh if not ln.startswith("#")]
+    rows = list(csv.DictReader(lines))
+    for r in rows:
+        r["value"] = float(r["value"])
+        r["bounded"] = r["bounded"] == "True"
+        r["error_value"] = float(r["error_value"]) if r["error_value"] not in ("", "nan") \
+            else math.nan
+    return rows
+
+
+def limits(rows):
+    """Per (case, scheme): the largest bounded CFL and delta of the scan, and whether every
+    smaller value was bounded too."""
+    out = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        for scheme in dict.fromkeys(r["scheme"] for r in rows):
+            entry = {"case": case, "scheme": scheme}
+            for param in ("cfl", "delta", "alpha", "resolution", "nu"):
+                pts = sorted((r["value"], r["bounded"]) for r in rows
+                             if r["case"] == case and r["scheme"] == scheme
+                             and r["parameter"] == param)
+                if not pts:
+                    continue
+                ok = [v for v, b in pts if b]
+                entry[f"max_bounded_{param}"] = max(ok) if ok else None
+                entry[f"unbounded_{param}"] = [v for v, b in pts if not b]
+            out.append(entry)
+    return out
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    params = list(dict.fromkeys(r["parameter"] for r in rows))
+    schemes = list(dict.fromkeys(r["scheme"] for r in rows))
+    fig, axes = plt.subplots(len(cases), len(params), figsize=(3.2 * len(params),
+                             1.6 + 1.1 * len(cases)), squeeze=False)
+    for i, case in enumerate(cases):
+        for j, param in enumerate(params):
+            ax = axes[i][j]
+            for k, scheme in enumerate(schemes):
+                pts = [r for r in rows if r["case"] == case and r["parameter"] == param
+                       and r["scheme"] == scheme]
+                for r in pts:
+                    x = r["value"] if r["value"] > 0 else _zero_position(param)
+                    ax.plot(x, k, "o" if r["bounded"] else "x",
+                            color="tab:green" if r["bounded"] else "tab:red", ms=7)
+                    if r["bounded"] and math.isfinite(r["error_value"]):
+                        ax.annotate(f"{r['error_value']:.2g}", (x, k), fontsize=6,
+                                    xytext=(0, 6), textcoords="offset points", ha="center")
+            ax.set_xscale("log")
+            ax.set_yticks(range(len(schemes)))
+            ax.set_yticklabels(schemes if j == 0 else [], fontsize=7)
+            ax.set_ylim(-0.6, len(schemes) - 0.3)
+            ax.tick_params(axis="x", labelsize=7)
+            if i == 0:
+                ax.set_title(param + (" (0 at far left)" if param in ("delta", "alpha", "nu")
+                                      else ""), fontsize=9)
+            if j == len(params) - 1:
+                ax.yaxis.set_label_position("right")
+                ax.set_ylabel(case, fontsize=9)
+    fig.suptitle("stability scan: o bounded (number: error), x unbounded", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _zero_position(param):
+    return {"delta": 1e-3, "alpha": 5e-3, "nu": 1e-7}.get(param, 1e-3)
+
+
+def main(args):
+    from .machine import describe
+    from .sweep import sweep
+    import json
+    os.makedirs(args.out, exist_ok=True)
+    pts = points(cases=args.cases, schemes=args.schemes, full=args.full)
+    if args.quick:
+        pts = [dict(p, resolution=min(p["resolution"], 8), t_end=p["t_end"] / 10) for p in pts
+               if p["parameter"] == "cfl" and p["value"] in (0.3, 2.0)]
+
+    def progress(i, n, row):
+        print(f"[{i}/{n}] {row['case']} {row['scheme']} {row['parameter']}={row['value']:g}: "
+              f"{row.get('status')}", flush=True)
+    rows = [classify(r) for r in sweep(pts, max_workers=args.workers, progress=progress)]
+    machine = describe()
+    header = [f"isph_teach stability scan; commit {machine['commit']}",
+              f"command: python -m isph_teach.bench {' '.join(args.argv)}",
+              f"machine: {machine['cpu']}, {machine['cores']} cores"]
+    write_csv(rows, os.path.join(args.out, "stability.csv"), header)
+    plot(rows, os.path.join(args.out, "stability.png"))
+    lim = limits(rows)
+    with open(os.path.join(args.out, "stability_limits.json"), "w") as fh:
+        json.dump({"machine": machine, "limits": lim}, fh, indent=1)
+    with open(os.path.join(args.out, "machine.json"), "w") as fh:
+        json.dump(machine, fh, indent=1)
+    for e in lim:
+        print(f"{e['case']:<13} {e['scheme']:<15} largest bounded CFL "
+              f"{e.get('max_bounded_cfl')}, delta {e.get('max_bounded_delta', '-')}")
+    print(f"wrote {os.path.join(args.out, 'stability.csv')} and stability.png")
+    return 0

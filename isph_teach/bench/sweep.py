@@ -1,0 +1,85 @@
+"""Run a grid of simulations through any ``concurrent.futures.Executor``.
+
+>>> from isph_teach.bench.sweep import sweep
+>>> rows = sweep([{"scene": "hydrostatic", "scheme": "isph", "resolution": 12,
+...                "t_end": 0.2}], max_workers=2)                          # doctest: +SKIP
+
+By default the points run in a process pool, one run per worker process, each worker with
+one numba thread (two busy processes on a 2-core machine, each asking for 2 threads, make
+every parallel loop wait for a free core: measured at about 10 ms per loop call). Any
+executor works unchanged — for a cluster, a dask.distributed client gives one:
+``sweep(points, executor=Client(...).get_executor())``. Points are plain dicts, so they
+travel to any worker; each result row is a plain dict of numbers and strings.
+"""
+import concurrent.futures as cf
+import multiprocessing
+import time
+import traceback
+
+
+def _single_thread():
+    import numba
+    numba.set_num_threads(1)
+
+
+def run_point(point):
+    """Run one point; never raises: a failure is a row with ``status`` = "failed".
+
+    Keys: scene, scheme, resolution, t_end, and optionally params (scene parameters),
+    scheme_options, solver (SolverSettings fields), timestep (TimeStepRule fields),
+    max_ppe_failures, snapshot_every, max_speed_factor; any other key (labels such as
+    ``case``) is copied to the row untouched."""
+    from ..errors import SimulationError
+    from ..linear_solvers import SolverSettings
+    from ..schemes import SchemeConfig
+    from ..simulation import run
+    from ..timestep import TimeStepRule
+    p = dict(point)
+    row = dict(point)
+    try:
+        solver = SolverSettings(**p.pop("solver", {}))
+        scheme = SchemeConfig(name=p.pop("scheme"), solver=solver, **p.pop("scheme_options", {}))
+        rule = TimeStepRule(**p.pop("timestep", {}))
+        t0 = time.perf_counter()
+        run_options = {k: p[k] for k in ("max_ppe_failures", "snapshot_every",
+                                         "max_speed_factor") if k in p}
+        result = run(p["scene"], scheme, resolution=p["resolution"], t_end=p["t_end"],
+                     timestep=rule, params=p.get("params", {}), **run_options)
+        row.update(result.summary())
+        row["max_kinetic_energy"] = max(result.diagnostics["kinetic_energy"])
+        row["elapsed_seconds"] = time.perf_counter() - t0
+    except SimulationError as exc:
+        row.update(status="failed", error=str(exc))
+    except (ValueError, RuntimeError) as exc:
+        row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+    except Exception as exc:  # keep the sweep going; the row says what happened
+        row.update(status="error", error=f"{type(exc).__name__}: {exc}",
+                   traceback=traceback.format_exc(limit=3))
+    return row
+
+
+def sweep(points, executor=None, max_workers=None, progress=None):
+    """Run ``points`` (dicts for :func:`run_point`) and return their rows, in order.
+
+    executor: a ``concurrent.futures.Executor`` (default: a spawn process pool with
+    ``max_workers`` workers, each single-threaded). ``progress(i, n, row)`` is called as
+    rows arrive.
+    """
+    points = list(points)
+    own = executor is None
+    if own:
+        executor = cf.ProcessPoolExecutor(max_workers=max_workers,
+                                          mp_context=multiprocessing.get_context("spawn"),
+                                          initializer=_single_thread)
+    try:
+        futures = {executor.submit(run_point, p): i for i, p in enumerate(points)}
+        rows = [None] * len(points)
+        for done, fut in enumerate(cf.as_completed(futures), 1):
+            i = futures[fut]
+            rows[i] = fut.result()
+            if progress is not None:
+                progress(done, len(points), rows[i])
+        return rows
+    finally:
+        if own:
+            executor.shutdown()
