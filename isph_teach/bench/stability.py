@@ -186,9 +186,16 @@ def main(args):
         pts = [dict(p, resolution=min(p["resolution"], 8), t_end=p["t_end"] / 10) for p in pts
                if p["parameter"] == "cfl" and p["value"] in (0.3, 2.0)]
 
+    partial = os.path.join(args.out, "stability.partial.jsonl")
+    if os.path.exists(partial):
+        os.remove(partial)
+
     def progress(i, n, row):
         print(f"[{i}/{n}] {row['case']} {row['scheme']} {row['parameter']}={row['value']:g}: "
-              f"{row.get('status')}", flush=True)
+              f"{row.get('status')} ({row.get('elapsed_seconds', 0):.1f} s)", flush=True)
+        with open(partial, "a") as fh:      # rows so far, should the scan be stopped
+            fh.write(json.dumps({k: v for k, v in row.items() if k in COLUMNS
+                                 or k in ("status", "error")}, default=str) + "\n")
     rows = [classify(r) for r in sweep(pts, max_workers=args.workers, progress=progress)]
     machine = describe()
     header = [f"isph_teach stability scan; commit {machine['commit']}",
@@ -204,5 +211,6 @@ def main(args):
     for e in lim:
         print(f"{e['case']:<13} {e['scheme']:<15} largest bounded CFL "
               f"{e.get('max_bounded_cfl')}, delta {e.get('max_bounded_delta', '-')}")
+    os.remove(partial)
     print(f"wrote {os.path.join(args.out, 'stability.csv')} and stability.png")
     return 0

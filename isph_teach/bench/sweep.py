@@ -5,16 +5,22 @@
 ...                "t_end": 0.2}], max_workers=2)                          # doctest: +SKIP
 
 By default the points run in a process pool, one run per worker process, each worker with
-one numba thread (two busy processes on a 2-core machine, each asking for 2 threads, make
-every parallel loop wait for a free core: measured at about 10 ms per loop call). Any
+one numba thread and one BLAS thread (two busy processes on a 2-core machine, each asking
+for 2 threads, make every parallel loop and every BLAS call wait for a free core: measured
+at about 10 ms per numba loop call and 2.4 ms per dot product). Any
 executor works unchanged — for a cluster, a dask.distributed client gives one:
 ``sweep(points, executor=Client(...).get_executor())``. Points are plain dicts, so they
 travel to any worker; each result row is a plain dict of numbers and strings.
 """
 import concurrent.futures as cf
 import multiprocessing
+import os
 import time
 import traceback
+
+
+SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                     "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
 def _single_thread():
@@ -67,7 +73,9 @@ def sweep(points, executor=None, max_workers=None, progress=None):
     """
     points = list(points)
     own = executor is None
+    saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
     if own:
+        os.environ.update(SINGLE_THREAD_ENV)     # inherited by the spawned workers
         executor = cf.ProcessPoolExecutor(max_workers=max_workers,
                                           mp_context=multiprocessing.get_context("spawn"),
                                           initializer=_single_thread)
@@ -83,3 +91,8 @@ def sweep(points, executor=None, max_workers=None, progress=None):
     finally:
         if own:
             executor.shutdown()
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v

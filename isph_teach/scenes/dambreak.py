@@ -53,6 +53,14 @@ class DamBreakScene(Scene):
         if self.wall_height < self.column_height:
             raise ValueError(f"tank_height {self.wall_height:g} m is below the column height "
                              f"{self.column_height:g} m")
+        for name, x, y in self.params["probes"] or ():
+            if not (0.0 <= x <= self.length and 0.0 <= y <= self.wall_height):
+                raise ValueError(f"probe {name} at ({x:g}, {y:g}) m is outside the tank "
+                                 f"[0, {self.length:g}] x [0, {self.wall_height:g}] m")
+        for name, x in self.params["gauges"] or ():
+            if not 0.0 <= x <= self.length:
+                raise ValueError(f"gauge {name} at x = {x:g} m is outside the tank "
+                                 f"[0, {self.length:g}] m")
 
     def probes(self):
         a = self.column_width
@@ -67,7 +75,8 @@ class DamBreakScene(Scene):
         fx, fy = block(0.0, a, 0.0, self.column_height, dx)
         top = dx * math.ceil(self.wall_height / dx)
         wx, wy = tank_walls(0.0, self.length, 0.0, top, dx, wall_layers)
-        hyd = lambda y: self.rho * self.g * np.maximum(self.column_height - y, 0.0)  # noqa: E731
+        top_fluid = dx * round(self.column_height / dx)     # the lattice column's top
+        hyd = lambda y: self.rho * self.g * np.maximum(top_fluid - y, 0.0)  # noqa: E731
         state = make_state((fx, fy), (0 * fx, 0 * fy), hyd(fy), (wx, wy), 0 * wx, dx)
         m = dx * wall_layers   # a fluid particle beyond the wall particles went through
         model = Model(dx=dx, h=self.h, kernel=self.kernel, rho=self.rho, nu=self.nu,

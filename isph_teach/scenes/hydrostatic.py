@@ -25,6 +25,14 @@ class HydrostaticScene(Scene):
             raise ValueError(f"tank width {self.width} m holds fewer than 4 particles at "
                              f"dx = {self.dx:g} m; widen it or raise the resolution")
 
+    @property
+    def lattice_width(self):
+        """The width actually built: ``width`` rounded to a whole number of dx."""
+        return self.dx * max(round(self.width / self.dx), 1)
+
+    def resolved_parameters(self):
+        return dict(super().resolved_parameters(), width_built=self.lattice_width)
+
     def exact_pressure(self, y):
         return self.rho * self.g * (self.depth - y)
 
@@ -34,7 +42,10 @@ class HydrostaticScene(Scene):
         return (state.p[f] - self.exact_pressure(state.y[f])) / (self.rho * self.g * self.depth)
 
     def build(self, wall_layers):
-        dx, H, W = self.dx, self.depth, self.width
+        dx, H = self.dx, self.depth
+        # the tank is a whole number of particles wide (otherwise the fluid lattice would
+        # overlap a side wall, found by the property tests); the change is below dx / 2
+        W = self.lattice_width
         fx, fy = block(0.0, W, 0.0, H, dx)
         top = dx * np.ceil(1.25 * H / dx)
         wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers)
@@ -56,5 +67,6 @@ class HydrostaticScene(Scene):
             "hydrostatic_error": float(np.sqrt(np.mean(err**2))),
             "max_speed": float(np.max(np.hypot(s.ux[f], s.uy[f]))),
             "particles_below_floor": int(np.sum(s.y[f] < 0.0)),
-            "particles_outside_walls": int(np.sum((s.x[f] < 0.0) | (s.x[f] > self.width))),
+            "particles_outside_walls": int(np.sum((s.x[f] < 0.0)
+                                                  | (s.x[f] > self.lattice_width))),
         }
