@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-METHODS = ("auto", "cg", "bicgstab", "gmres", "direct")
+METHODS = ("auto", "cg", "bicgstab", "gmres", "direct", "numba", "numba-cg", "numba-bicgstab")
 PRECONDITIONERS = ("jacobi", "ilu", "none")
 
 
@@ -33,7 +33,9 @@ class SolverSettings:
     """How the pressure system is solved.
 
     method: ``auto`` (CG for a symmetric system, BiCGSTAB otherwise), ``cg``, ``bicgstab``,
-    ``gmres`` or ``direct`` (sparse LU; for small systems). rtol: relative tolerance on
+    ``gmres`` (scipy), ``direct`` (sparse LU; for small systems), or ``numba-cg`` /
+    ``numba-bicgstab`` (the same iterations compiled, :mod:`isph_teach.krylov_numba`;
+    Jacobi or no preconditioner; their history is the recurrence residual). rtol: relative tolerance on
     ``||b - A p|| / ||b||``. record_history: keep the residual of every iteration (costs one
     extra matrix-vector product per iteration for CG/BiCGSTAB).
     """
@@ -51,6 +53,9 @@ class SolverSettings:
             raise ValueError(
                 f"unknown preconditioner {self.preconditioner!r}; choose one of {PRECONDITIONERS}"
             )
+        if self.method.startswith("numba") and self.preconditioner == "ilu":
+            raise ValueError(f"solver {self.method} supports the jacobi or no preconditioner, "
+                             f"not ilu; use method cg/bicgstab for ilu")
         if not (0.0 < self.rtol < 1.0):
             raise ValueError(f"solver rtol must be in (0, 1), got {self.rtol!r}; try 1e-8")
         if int(self.maxiter) < 1:
@@ -119,8 +124,9 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
         A = _GaugedOperator(A_csr, s)
     bnorm = float(np.linalg.norm(b))
     method = settings.method
-    if method == "auto":
-        method = "cg" if symmetric else "bicgstab"
+    if method in ("auto", "numba"):
+        prefix = "numba-" if method == "numba" else ""
+        method = prefix + ("cg" if symmetric else "bicgstab")
     if bnorm == 0.0:
         return np.zeros_like(b), SolveInfo(method, settings.preconditioner, 0, 0.0, True, [0.0])
     if method == "direct":
@@ -128,6 +134,8 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
         res = float(np.linalg.norm(b - A @ x)) / bnorm
         ok = bool(np.isfinite(res) and res <= max(settings.rtol, 1e-10))
         return x, SolveInfo("direct", "none", 1, res, ok, [res])
+    if method.startswith("numba"):
+        return _solve_numba(A, b, x0, settings, method, bnorm)
     M = _preconditioner(A, settings.preconditioner)
     history = []
     if method == "gmres":
@@ -153,3 +161,30 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
     # ten times the tolerance, and report the true one in any case.
     ok = bool(info == 0 and np.isfinite(res) and res <= 10.0 * settings.rtol)
     return x, SolveInfo(method, settings.preconditioner, iterations, res, ok, history)
+
+
+def _solve_numba(A, b, x0, settings, method, bnorm):
+    from .krylov_numba import pbicgstab, pcg
+    if isinstance(A, _GaugedOperator):
+        csr, s = A.csr, A.s
+    else:
+        csr, s = A, 0.0
+    csr = sp.csr_matrix(csr)
+    n = csr.shape[0]
+    indptr = csr.indptr.astype(np.int64)
+    indices = csr.indices.astype(np.int64)
+    data = csr.data.astype(np.float64)
+    if settings.preconditioner == "jacobi":
+        d = A.diagonal()
+        inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
+    else:
+        inv = np.ones(n)
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
+    hist = np.zeros(int(settings.maxiter))
+    kernel = pcg if method == "numba-cg" else pbicgstab
+    iterations, status = kernel(indptr, indices, data, float(s), np.ascontiguousarray(b, float),
+                                x, inv, float(settings.rtol), int(settings.maxiter), hist)
+    res = float(np.linalg.norm(b - A @ x)) / bnorm
+    ok = bool(status == 0 and np.isfinite(res) and res <= 10.0 * settings.rtol)
+    history = hist[:iterations].tolist() if settings.record_history else []
+    return x, SolveInfo(method, settings.preconditioner, int(iterations), res, ok, history)

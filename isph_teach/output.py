@@ -41,11 +41,10 @@ def write_run(result, out_dir):
     h = result.history_arrays()
     with open(os.path.join(out_dir, "history.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
-        keys = list(h) + ["pressure_noise", "kinetic_energy"]
-        w.writerow(keys)
+        extra = ["pressure_noise", "kinetic_energy", "max_speed"]
+        w.writerow(list(h) + extra)
         for i in range(len(result.history)):
-            w.writerow([h[k][i] for k in h] + [result.diagnostics["pressure_noise"][i + 1],
-                                               result.diagnostics["kinetic_energy"][i + 1]])
+            w.writerow([h[k][i] for k in h] + [result.diagnostics[k][i + 1] for k in extra])
     if len(result.probes) > 1:
         with open(os.path.join(out_dir, "probes.csv"), "w", newline="") as fh:
             w = csv.writer(fh)

@@ -113,6 +113,7 @@ class Result:
             if self.volume_end else 0.0,
             "max_divergence": float(np.max(h["max_divergence"])) if len(iters) else 0.0,
             "kinetic_energy": self.diagnostics["kinetic_energy"][-1],
+            "max_speed_over_run": float(max(self.diagnostics["max_speed"])),
             "status": "failed" if self.failure else ("interrupted" if self.interrupted
                                                       else "completed"),
         }

@@ -34,7 +34,7 @@ def test_reported_residual_is_the_true_residual(tank):
     st, pairs, level, ux, uy = tank
     s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81),
                  delta=0.02)
-    for method in ("bicgstab", "gmres", "direct"):
+    for method in ("bicgstab", "gmres", "direct", "numba-bicgstab"):
         x, info = solve_linear(s.A, s.b, settings=SolverSettings(method=method, rtol=1e-6))
         true = np.linalg.norm(s.b - s.A @ x) / np.linalg.norm(s.b)
         assert info.residual == pytest.approx(true, rel=1e-10)
@@ -66,3 +66,26 @@ def test_bad_solver_settings_are_clear_errors():
         SolverSettings(method="sor")
     with pytest.raises(ValueError, match="rtol"):
         SolverSettings(rtol=0)
+
+
+@pytest.mark.parametrize("gauge", [False, True])
+def test_compiled_krylov_solvers_match_scipy(tank, gauge):
+    st, pairs, level, ux, uy = tank
+    s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81),
+                 delta=0.02)
+    for ours, theirs in (("numba-bicgstab", "bicgstab"), ("numba-cg", "cg")):
+        if ours == "numba-cg":     # CG needs a symmetric definite matrix: use A^T A
+            A = (s.A.T @ s.A).tocsr()
+            b = s.A.T @ s.b
+        else:
+            A, b = s.A, s.b
+        x1, i1 = solve_linear(A, b, settings=SolverSettings(method=ours, rtol=1e-9),
+                              mean_gauge=gauge)
+        x2, i2 = solve_linear(A, b, settings=SolverSettings(method=theirs, rtol=1e-9),
+                              mean_gauge=gauge)
+        assert i1.converged and i2.converged, (ours, i1, i2)
+        assert abs(i1.iterations - i2.iterations) <= max(2, 0.05 * i2.iterations)
+        assert np.linalg.norm(x1 - x2) <= 1e-6 * np.linalg.norm(x2)
+        assert len(i1.history) == i1.iterations and i1.history[-1] <= 1e-9
+    with pytest.raises(ValueError, match="ilu"):
+        SolverSettings(method="numba", preconditioner="ilu")

@@ -1,0 +1,138 @@
+r"""Preconditioned CG and BiCGSTAB compiled with numba (Jacobi or no preconditioner).
+
+The same algorithms as scipy's (Hestenes & Stiefel 1952; van der Vorst 1992), with the
+whole iteration in compiled code: no Python per iteration, no callback. They solve
+
+.. math:: (A + s\,\mathbf 1 \mathbf 1^T / n)\, x = b
+
+with ``s = 0`` normally and ``s > 0`` for the mean gauge of a closed box (see
+:func:`isph_teach.linear_solvers.solve_linear`). Stopping test: the recurrence residual
+``||r_k|| / ||b|| <= rtol``; the history holds that recurrence residual per iteration (the
+caller recomputes the true final residual). BiCGSTAB is right-preconditioned, so its
+residual is that of the unpreconditioned system.
+"""
+import numpy as np
+from numba import njit
+
+from .jit import JIT_FLAGS
+
+
+@njit(**JIT_FLAGS)
+def _matvec(indptr, indices, data, s, x, out):
+    n = len(indptr) - 1
+    shift = 0.0
+    if s != 0.0:
+        for i in range(n):
+            shift += x[i]
+        shift *= s / n
+    for i in range(n):
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            acc += data[k] * x[indices[k]]
+        out[i] = acc + shift
+
+
+@njit(**JIT_FLAGS)
+def _dot(a, b):
+    acc = 0.0
+    for i in range(len(a)):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(**JIT_FLAGS)
+def pcg(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
+    """Jacobi-preconditioned CG; x is updated in place. Returns (iterations, status):
+    status 0 converged, 1 maxiter reached, 2 breakdown (p.Ap <= 0: not SPD)."""
+    n = len(b)
+    r = np.empty(n)
+    ap = np.empty(n)
+    _matvec(indptr, indices, data, s, x, ap)
+    for i in range(n):
+        r[i] = b[i] - ap[i]
+    bnorm = np.sqrt(_dot(b, b))
+    z = inv_diag * r
+    p = z.copy()
+    rz = _dot(r, z)
+    if np.sqrt(_dot(r, r)) <= rtol * bnorm:
+        return 0, 0
+    for it in range(1, maxiter + 1):
+        _matvec(indptr, indices, data, s, p, ap)
+        pap = _dot(p, ap)
+        if pap <= 0.0:
+            return it - 1, 2
+        alpha = rz / pap
+        for i in range(n):
+            x[i] += alpha * p[i]
+            r[i] -= alpha * ap[i]
+        rn = np.sqrt(_dot(r, r)) / bnorm
+        history[it - 1] = rn
+        if rn <= rtol:
+            return it, 0
+        for i in range(n):
+            z[i] = inv_diag[i] * r[i]
+        rz_new = _dot(r, z)
+        beta = rz_new / rz
+        rz = rz_new
+        for i in range(n):
+            p[i] = z[i] + beta * p[i]
+    return maxiter, 1
+
+
+@njit(**JIT_FLAGS)
+def pbicgstab(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
+    """Right-Jacobi-preconditioned BiCGSTAB; x is updated in place. Returns (iterations,
+    status): 0 converged, 1 maxiter reached, 2 breakdown (rho or omega vanished)."""
+    n = len(b)
+    r = np.empty(n)
+    v = np.zeros(n)
+    p = np.zeros(n)
+    t = np.empty(n)
+    _matvec(indptr, indices, data, s, x, t)
+    for i in range(n):
+        r[i] = b[i] - t[i]
+    bnorm = np.sqrt(_dot(b, b))
+    if np.sqrt(_dot(r, r)) <= rtol * bnorm:
+        return 0, 0
+    rhat = r.copy()
+    rho = 1.0
+    alpha = 1.0
+    omega = 1.0
+    for it in range(1, maxiter + 1):
+        rho_new = _dot(rhat, r)
+        if rho_new == 0.0:
+            return it - 1, 2
+        beta = (rho_new / rho) * (alpha / omega)
+        for i in range(n):
+            p[i] = r[i] + beta * (p[i] - omega * v[i])
+        phat = inv_diag * p
+        _matvec(indptr, indices, data, s, phat, v)
+        rv = _dot(rhat, v)
+        if rv == 0.0:
+            return it - 1, 2
+        alpha = rho_new / rv
+        sv = r - alpha * v
+        sn = np.sqrt(_dot(sv, sv)) / bnorm
+        if sn <= rtol:
+            for i in range(n):
+                x[i] += alpha * phat[i]
+                r[i] = sv[i]
+            history[it - 1] = sn
+            return it, 0
+        shat = inv_diag * sv
+        _matvec(indptr, indices, data, s, shat, t)
+        tt = _dot(t, t)
+        if tt == 0.0:
+            return it - 1, 2
+        omega = _dot(t, sv) / tt
+        for i in range(n):
+            x[i] += alpha * phat[i] + omega * shat[i]
+            r[i] = sv[i] - omega * t[i]
+        rho = rho_new
+        rn = np.sqrt(_dot(r, r)) / bnorm
+        history[it - 1] = rn
+        if rn <= rtol:
+            return it, 0
+        if omega == 0.0:
+            return it, 2
+    return maxiter, 1
