@@ -136,16 +136,9 @@ class StepRecord:
     residual_history: list
 
 
-def advance(state, model, scheme, dt, phases=None):
-    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
-
-    ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
-    ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
-    sums, matrix assembly, shifting) and "ppe_solve"."""
-    clock = time.perf_counter
-    t_start = clock()
-    if scheme.shifting is None:
-        raise ValueError("advance() needs a resolved SchemeConfig: call scheme.resolved(scene)")
+def _predict(state, model, scheme, dt):
+    """Steps 1-3 of a step (they move ``state``'s fluid to r*): the predicted velocity and
+    the assembled pressure system. Returns a dict of what the rest of the step needs."""
     f = state.is_fluid
     vol = state.vol
     un_x, un_y = state.ux.copy(), state.uy.copy()
@@ -154,7 +147,7 @@ def advance(state, model, scheme, dt, phases=None):
     state.y[f] += dt * un_y[f]
     model.wrap(state)
     pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic)
-    t_pairs = clock()
+    t_pairs = time.perf_counter()
     # 2. velocity prediction (eqs. 2, 8)
     ax = np.zeros(state.n)
     ay = np.zeros(state.n)
@@ -184,6 +177,34 @@ def advance(state, model, scheme, dt, phases=None):
     system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
                       delta=scheme.delta, renormalise=scheme.renormalise,
                       surface=surface if kind == "brookshaw" else None)
+    return dict(un_x=un_x, un_y=un_y, pairs=pairs, t_pairs=t_pairs, ux_s=ux_s, uy_s=uy_s,
+                surface=surface, level=level, kind=kind, system=system)
+
+
+def build_pressure_system(state, model, scheme, dt):
+    """The pressure system one step of ``scheme`` would solve from ``state`` (left
+    unchanged): a :class:`~isph_teach.ppe.PressureSystem`. For studying the solvers on a
+    given particle configuration (``isph-teach bench ppe``)."""
+    scheme = scheme.resolved(None) if scheme.shifting is None else scheme
+    return _predict(state.copy(), model, scheme, dt)["system"]
+
+
+def advance(state, model, scheme, dt, phases=None):
+    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
+
+    ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
+    ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
+    sums, matrix assembly, shifting) and "ppe_solve"."""
+    clock = time.perf_counter
+    t_start = clock()
+    if scheme.shifting is None:
+        raise ValueError("advance() needs a resolved SchemeConfig: call scheme.resolved(scene)")
+    f = state.is_fluid
+    vol = state.vol
+    pr = _predict(state, model, scheme, dt)
+    un_x, un_y, pairs, t_pairs = pr["un_x"], pr["un_y"], pr["pairs"], pr["t_pairs"]
+    ux_s, uy_s, surface, level = pr["ux_s"], pr["uy_s"], pr["surface"], pr["level"]
+    kind, system = pr["kind"], pr["system"]
     t_solve = clock()
     p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, state.p),
                            settings=scheme.solver, symmetric=system.symmetric,

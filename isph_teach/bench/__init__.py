@@ -4,7 +4,9 @@ Suites write a CSV, a PNG and ``machine.json`` under ``data/bench/`` (or ``--out
 
 * ``stability`` — where each scheme stays bounded, scanning CFL, delta, alpha, resolution
   and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);
-* ``cost`` — microseconds per particle-step, split by phase, against N (:mod:`.cost`).
+* ``cost`` — microseconds per particle-step, split by phase, against N (:mod:`.cost`);
+* ``ppe`` — iterations and time to a tolerance for each pressure system, solver and
+  preconditioner on one particle configuration (:mod:`.ppe`).
 
 Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
 """

@@ -1,0 +1,137 @@
+"""PPE suite: iterations and time to a relative tolerance for each pressure system and
+solver, on the same particle configurations.
+
+A configuration is the state of a run at a chosen time (dambreak at resolution 32, T = 1.5,
+by default; the run is repeated here, it is deterministic). On it we assemble, for the
+same predicted velocity:
+
+* ``D-G+``        the isph system (eq. 3), delta = 0;
+* ``D-G+ +delta`` the delta-isph system (eqs. 11-12), delta = 0.02;
+* ``Brookshaw``   the brookshaw-isph system (p = 0 on detected surface particles).
+
+and solve each with {cg, bicgstab, gmres, numba} x {jacobi, ilu, none} at rtol = 1e-4 ... 1e-8,
+from a zero initial guess (a run starts from the last pressure, which flatters every
+method alike). Time = best of ``repeats`` solves; ILU's factorisation is included. CG is
+only valid for symmetric definite systems; where it fails, the row says so.
+"""
+import csv
+import os
+import time
+
+import numpy as np
+
+CONFIGS = {
+    "dambreak-T1.5": dict(scene="dambreak", resolution=32, T=1.5),
+}
+SYSTEMS = {"D-G+": ("isph", {}), "D-G+ +delta": ("delta-isph", {}),
+           "Brookshaw": ("brookshaw-isph", {})}
+METHODS = ("cg", "bicgstab", "gmres", "numba")
+PRECONDITIONERS = ("jacobi", "ilu", "none")
+RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+COLUMNS = ("config", "system", "n", "nnz", "symmetric", "method", "preconditioner", "rtol",
+           "iterations", "residual", "converged", "seconds")
+
+
+def configuration(name):
+    """(state, model, dt) of a named configuration."""
+    import math
+    from ..scenes import make_scene
+    from ..simulation import run
+    c = CONFIGS[name]
+    scene = make_scene(c["scene"], c["resolution"])
+    t = c["T"] / math.sqrt(2 * scene.g / scene.column_width)
+    r = run(scene, "delta-isph", t_end=t)
+    return r.state, r.model, r.history[-1].dt
+
+
+def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
+            rtols=RTOLS):
+    from ..linear_solvers import SolverSettings, solve_linear
+    from ..schemes import SchemeConfig, build_pressure_system
+    state, model, dt = configuration(config)
+    rows = []
+    for system_name, (scheme, opts) in SYSTEMS.items():
+        sys_ = build_pressure_system(state, model, SchemeConfig(scheme, **opts), dt)
+        A, b = sys_.A, sys_.b
+        for method in methods:
+            for pre in preconditioners:
+                if method == "numba" and pre == "ilu":
+                    continue
+                for rtol in rtols:
+                    settings = SolverSettings(method=method, preconditioner=pre, rtol=rtol,
+                                              maxiter=3000, record_history=False)
+                    best = np.inf
+                    for _ in range(repeats):
+                        t0 = time.perf_counter()
+                        _, info = solve_linear(A, b, settings=settings,
+                                               symmetric=sys_.symmetric)
+                        best = min(best, time.perf_counter() - t0)
+                    rows.append(dict(config=config, system=system_name, n=A.shape[0],
+                                     nnz=A.nnz, symmetric=sys_.symmetric, method=info.method,
+                                     preconditioner=pre, rtol=rtol,
+                                     iterations=info.iterations, residual=info.residual,
+                                     converged=info.converged, seconds=best))
+                    if not info.converged:
+                        break      # tighter tolerances will not converge either
+    return rows
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    systems = list(dict.fromkeys(r["system"] for r in rows))
+    fig, axes = plt.subplots(1, len(systems), figsize=(4.6 * len(systems), 3.8), sharey=True,
+                             squeeze=False)
+    for ax, name in zip(axes[0], systems):
+        for key in dict.fromkeys((r["method"], r["preconditioner"]) for r in rows
+                                 if r["system"] == name):
+            q = [r for r in rows if r["system"] == name and (r["method"], r["preconditioner"])
+                 == key and r["converged"]]
+            if q:
+                ax.plot([r["rtol"] for r in q], [r["seconds"] * 1e3 for r in q], "o-",
+                        label=f"{key[0]} + {key[1]}", ms=4)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.invert_xaxis()
+        ax.set_xlabel("relative tolerance")
+        ax.set_title(name, fontsize=10)
+        ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("solve time [ms] (converged only)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(args):
+    import json
+    from .machine import describe
+    os.makedirs(args.out, exist_ok=True)
+    rows = []
+    configs = list(CONFIGS)
+    for config in configs:
+        kw = dict(rtols=(1e-4, 1e-8), methods=("bicgstab", "numba"),
+                  preconditioners=("jacobi",), repeats=1) if args.quick else {}
+        rows += measure(config, **kw)
+    machine = describe()
+    path = os.path.join(args.out, "ppe.csv")
+    with open(path, "w", newline="") as fh:
+        fh.write(f"# isph_teach ppe suite; commit {machine['commit']}\n")
+        fh.write(f"# command: python -m isph_teach.bench {' '.join(args.argv)}\n")
+        fh.write(f"# machine: {machine['cpu']}, {machine['cores']} cores; zero initial guess; "
+                 f"best of 2 solves\n")
+        w = csv.writer(fh)
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow([f"{r[c]:.6g}" if isinstance(r[c], float) else r[c] for c in COLUMNS])
+    plot(rows, os.path.join(args.out, "ppe.png"))
+    with open(os.path.join(args.out, "machine.json"), "w") as fh:
+        json.dump(machine, fh, indent=1)
+    for name in SYSTEMS:
+        q = [r for r in rows if r["system"] == name and r["rtol"] == 1e-8 and r["converged"]]
+        if q:
+            best = min(q, key=lambda r: r["seconds"])
+            print(f"{name:<12} fastest to 1e-8: {best['method']} + {best['preconditioner']}, "
+                  f"{best['iterations']} iterations, {best['seconds'] * 1e3:.1f} ms")
+    print(f"wrote {path} and ppe.png")
+    return 0
