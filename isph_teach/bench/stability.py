@@ -24,10 +24,11 @@ SCANS = {
     "cfl": [0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0],
     "delta": [0.0, 0.005, 0.02, 0.05, 0.1, 0.3, 1.0],
     "alpha": [0.0, 0.02, 0.1, 0.3, 1.0],
-    "resolution": [8, 16, 32, 64],
+    "resolution": [8, 16, 32],
     "nu": [0.0, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1],
 }
-FULL_RESOLUTIONS = [8, 16, 32, 64, 128]
+FULL_RESOLUTIONS = [8, 16, 32, 64, 128]   # --full: hours on 2 cores (res 64 isph
+                                          # hydrostatic alone: 12 min)
 SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
 
 
@@ -194,8 +195,7 @@ def main(args):
         print(f"[{i}/{n}] {row['case']} {row['scheme']} {row['parameter']}={row['value']:g}: "
               f"{row.get('status')} ({row.get('elapsed_seconds', 0):.1f} s)", flush=True)
         with open(partial, "a") as fh:      # rows so far, should the scan be stopped
-            fh.write(json.dumps({k: v for k, v in row.items() if k in COLUMNS
-                                 or k in ("status", "error")}, default=str) + "\n")
+            fh.write(json.dumps(classify(dict(row)), default=str) + "\n")
     rows = [classify(r) for r in sweep(pts, max_workers=args.workers, progress=progress)]
     machine = describe()
     header = [f"isph_teach stability scan; commit {machine['commit']}",
