@@ -6,7 +6,9 @@ Suites write a CSV, a PNG and ``machine.json`` under ``data/bench/`` (or ``--out
   and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);
 * ``cost`` — microseconds per particle-step, split by phase, against N (:mod:`.cost`);
 * ``ppe`` — iterations and time to a tolerance for each pressure system, solver and
-  preconditioner on one particle configuration (:mod:`.ppe`).
+  preconditioner on one particle configuration (:mod:`.ppe`);
+* ``tradeoff`` — error versus wall time across resolution, CFL and PPE tolerance, with the
+  Pareto front of each case (:mod:`.tradeoff`).
 
 Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
 """

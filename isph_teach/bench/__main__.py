@@ -3,7 +3,7 @@ import argparse
 import os
 import sys
 
-SUITES = ("stability", "cost", "ppe")
+SUITES = ("stability", "cost", "ppe", "tradeoff")
 
 
 def build_parser():
@@ -37,6 +37,9 @@ def main(argv=None):
                       f"{', '.join(stability.CASES)}", file=sys.stderr)
                 return 2
         return stability.main(args)
+    if args.suite == "tradeoff":
+        from . import tradeoff
+        return tradeoff.main(args)
     if args.suite == "ppe":
         from . import ppe
         return ppe.main(args)

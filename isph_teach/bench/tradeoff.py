@@ -1,0 +1,143 @@
+"""Trade-off suite: error against the exact or experimental answer versus wall time.
+
+For each case and scheme, one setting moves at a time away from the base point
+(resolution, CFL, PPE tolerance); every run gives (wall seconds, error). The Pareto front of
+a case is the set of runs no other run beats on both time and error.
+
+Errors: taylor-green ``decay_error`` (t = 1); elliptical-drop ``semi_axis_error``
+(t = 0.0076); dambreak the largest |relative| front difference from Martin & Moyce 2.25 in
+for T <= 2.8 (default geometry; note that accurate solvers run ~15 % ahead of that
+experiment, so this error has a floor well above zero).
+"""
+import csv
+import math
+import os
+
+CASES = {
+    "taylor-green": dict(scene="taylor-green", t_end=1.0, base=50, resolutions=[25, 50, 100]),
+    "elliptical-drop": dict(scene="elliptical-drop", t_end=0.0076, base=20,
+                            resolutions=[10, 20, 40]),
+    "dambreak": dict(scene="dambreak", t_end=0.16, base=16, resolutions=[8, 16, 32]),
+}
+CFLS = [0.15, 0.3, 0.5]
+RTOLS = [1e-4, 1e-6, 1e-8]
+SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
+COLUMNS = ("case", "scheme", "setting", "resolution", "cfl", "rtol", "status", "error",
+           "wall_seconds", "steps", "n_fluid", "ppe_iterations_mean")
+
+
+def points(cases=None, schemes=SCHEMES, quick=False):
+    out = []
+    for case in cases or CASES:
+        c = CASES[case]
+        grid = [("resolution", r, 0.3, 1e-8) for r in c["resolutions"]]
+        grid += [("cfl", c["base"], v, 1e-8) for v in CFLS if v != 0.3]
+        grid += [("rtol", c["base"], 0.3, v) for v in RTOLS if v != 1e-8]
+        if quick:
+            grid = [("resolution", min(c["resolutions"]) // 2, 0.3, 1e-6)]
+        for scheme in schemes:
+            for setting, res, cfl, rtol in grid:
+                out.append(dict(case=case, setting=setting, scene=c["scene"], scheme=scheme,
+                                resolution=res, t_end=c["t_end"] / (10 if quick else 1),
+                                cfl=cfl, rtol=rtol, timestep={"cfl": cfl},
+                                solver={"rtol": rtol}))
+    return out
+
+
+def error_of(row):
+    case = row["case"]
+    if row.get("status") != "completed":
+        return math.nan
+    if case == "taylor-green":
+        return row.get("decay_error", math.nan)
+    if case == "elliptical-drop":
+        return row.get("semi_axis_error", math.nan)
+    rel = row.get("front_vs_martin_moyce_relative")
+    return max(abs(r) for _, r in rel) if rel else math.nan
+
+
+def pareto(rows):
+    """Rows on the (wall_seconds, error) Pareto front, fastest first."""
+    ok = sorted((r for r in rows if math.isfinite(r["error"])),
+                key=lambda r: (r["wall_seconds"], r["error"]))
+    front, best = [], math.inf
+    for r in ok:
+        if r["error"] < best:
+            front.append(r)
+            best = r["error"]
+    return front
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    fig, axes = plt.subplots(1, len(cases), figsize=(4.8 * len(cases), 4.0), squeeze=False)
+    marks = {"isph": "s", "delta-isph": "o", "brookshaw-isph": "^"}
+    for ax, case in zip(axes[0], cases):
+        q = [r for r in rows if r["case"] == case and math.isfinite(r["error"])
+             and r["error"] > 0 and r["wall_seconds"] > 0]
+        ax.set_title(case, fontsize=10)
+        if not q:
+            ax.text(0.5, 0.5, "no finished run with an error", ha="center",
+                    transform=ax.transAxes)
+            continue
+        for scheme in dict.fromkeys(r["scheme"] for r in q):
+            s = [r for r in q if r["scheme"] == scheme]
+            ax.plot([r["wall_seconds"] for r in s], [r["error"] for r in s], marks.get(scheme, "o"),
+                    label=scheme, alpha=0.8)
+        front = pareto(q)
+        ax.plot([r["wall_seconds"] for r in front], [r["error"] for r in front], "k--", lw=1,
+                label="Pareto front")
+        for r in front:
+            ax.annotate(f"{r['scheme'].split('-')[0]} {r['setting']}\nres {r['resolution']:g} "
+                        f"cfl {r['cfl']:g} tol {r['rtol']:g}", (r["wall_seconds"], r["error"]),
+                        fontsize=5, xytext=(3, 3), textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("error")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(args):
+    import json
+    from .machine import describe
+    from .sweep import sweep
+    os.makedirs(args.out, exist_ok=True)
+    pts = points(args.cases, args.schemes, quick=args.quick)
+
+    def progress(i, n, row):
+        print(f"[{i}/{n}] {row['case']} {row['scheme']} {row['setting']} res "
+              f"{row['resolution']:g} cfl {row['cfl']:g} rtol {row['rtol']:g}: "
+              f"{row.get('status')}", flush=True)
+    rows = sweep(pts, max_workers=args.workers, progress=progress)
+    for r in rows:
+        r["error"] = error_of(r)
+        r.setdefault("wall_seconds", math.nan)
+    machine = describe()
+    path = os.path.join(args.out, "tradeoff.csv")
+    with open(path, "w", newline="") as fh:
+        fh.write(f"# isph_teach tradeoff suite; commit {machine['commit']}\n")
+        fh.write(f"# command: python -m isph_teach.bench {' '.join(args.argv)}\n")
+        fh.write(f"# machine: {machine['cpu']}, {machine['cores']} cores; workers "
+                 f"{args.workers}, one thread each\n")
+        w = csv.writer(fh)
+        w.writerow(COLUMNS)
+        for r in rows:
+            w.writerow([f"{r.get(c):.6g}" if isinstance(r.get(c), float) else r.get(c, "")
+                        for c in COLUMNS])
+    plot(rows, os.path.join(args.out, "tradeoff.png"))
+    with open(os.path.join(args.out, "machine.json"), "w") as fh:
+        json.dump(machine, fh, indent=1)
+    for case in dict.fromkeys(r["case"] for r in rows):
+        front = pareto([r for r in rows if r["case"] == case])
+        print(f"{case}: Pareto front " + "; ".join(
+            f"{r['scheme']} res {r['resolution']:g} cfl {r['cfl']:g} tol {r['rtol']:g} -> "
+            f"{r['error']:.3g} in {r['wall_seconds']:.1f} s" for r in front))
+    print(f"wrote {path} and tradeoff.png")
+    return 0
