@@ -41,10 +41,12 @@ def test_sweep_with_a_local_dask_cluster():
 def test_stability_points_and_limits():
     pts = stability.points()
     per_scheme = {s: sum(p["scheme"] == s for p in pts) for s in stability.SCHEMES}
-    n_common = sum(len(v) for k, v in stability.SCANS.items() if k not in ("delta", "alpha"))
+    n_common = sum(len(v) for k, v in stability.SCANS.items() if k not in stability.DELTA_ONLY)
+    n_delta = sum(len(stability.SCANS[k]) for k in stability.DELTA_ONLY)
     assert per_scheme["isph"] == per_scheme["brookshaw-isph"] == 3 * n_common
-    assert per_scheme["delta-isph"] == 3 * (n_common + len(stability.SCANS["delta"])
-                                            + len(stability.SCANS["alpha"]))
+    assert per_scheme["delta-isph"] == 3 * (n_common + n_delta)
+    both = [p for p in pts if p["parameter"] == "delta_at_cfl2"]
+    assert all(p["timestep"] == {"cfl": 2.0} and "delta" in p["scheme_options"] for p in both)
     rows = [dict(case="c", scheme="s", parameter="cfl", value=v, bounded=b)
             for v, b in ((0.1, True), (0.5, True), (1.0, False), (2.0, False))]
     lim = stability.limits(rows)

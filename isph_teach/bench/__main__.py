@@ -17,6 +17,7 @@ def build_parser():
     p.add_argument("--schemes", nargs="+", default=["isph", "delta-isph", "brookshaw-isph"])
     p.add_argument("--full", action="store_true", help="the long version (resolution 128)")
     p.add_argument("--quick", action="store_true", help="a tiny version (checks the plumbing)")
+    p.add_argument("--only", nargs="+", help="stability: only these scanned parameters")
     return p
 
 

@@ -26,7 +26,10 @@ SCANS = {
     "alpha": [0.0, 0.02, 0.1, 0.3, 1.0],
     "resolution": [8, 16, 32],
     "nu": [0.0, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1],
+    # delta again, at CFL 2: the one-at-a-time scan never combines the two extremes
+    "delta_at_cfl2": [0.0, 0.02, 0.1, 0.3, 1.0],
 }
+DELTA_ONLY = ("delta", "alpha", "delta_at_cfl2")
 FULL_RESOLUTIONS = [8, 16, 32, 64, 128]   # --full: hours on 2 cores (res 64 isph
                                           # hydrostatic alone: 12 min)
 SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
@@ -42,7 +45,7 @@ def points(cases=None, schemes=SCHEMES, scans=None, full=False):
         c = CASES[case]
         for scheme in schemes:
             for param, values in scans.items():
-                if param in ("delta", "alpha") and scheme != "delta-isph":
+                if param in DELTA_ONLY and scheme != "delta-isph":
                     continue
                 for v in values:
                     pt = dict(case=case, scheme=scheme, parameter=param, value=v,
@@ -51,6 +54,9 @@ def points(cases=None, schemes=SCHEMES, scans=None, full=False):
                         pt["timestep"] = {"cfl": v}
                     elif param in ("delta", "alpha"):
                         pt["scheme_options"] = {param: v}
+                    elif param == "delta_at_cfl2":
+                        pt["scheme_options"] = {"delta": v}
+                        pt["timestep"] = {"cfl": 2.0}
                     elif param == "resolution":
                         pt["resolution"] = v
                     elif param == "nu":
@@ -121,7 +127,7 @@ def limits(rows):
     for case in dict.fromkeys(r["case"] for r in rows):
         for scheme in dict.fromkeys(r["scheme"] for r in rows):
             entry = {"case": case, "scheme": scheme}
-            for param in ("cfl", "delta", "alpha", "resolution", "nu"):
+            for param in SCANS:
                 pts = sorted((r["value"], r["bounded"]) for r in rows
                              if r["case"] == case and r["scheme"] == scheme
                              and r["parameter"] == param)
@@ -134,9 +140,9 @@ def limits(rows):
     return out
 
 
-def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
+def plot(rows, path=None):
+    """The stability map (one panel per case and parameter); saved to ``path`` if given,
+    returned as a figure otherwise."""
     import matplotlib.pyplot as plt
     cases = list(dict.fromkeys(r["case"] for r in rows))
     params = list(dict.fromkeys(r["parameter"] for r in rows))
@@ -162,22 +168,27 @@ def plot(rows, path):
             ax.set_ylim(-0.6, len(schemes) - 0.3)
             ax.tick_params(axis="x", labelsize=7)
             if i == 0:
-                ax.set_title(param + (" (0 at far left)" if param in ("delta", "alpha", "nu")
+                ax.set_title(param + (" (0 at far left)" if param in ("delta", "alpha", "nu",
+                                                                     "delta_at_cfl2")
                                       else ""), fontsize=9)
             if j == len(params) - 1:
                 ax.yaxis.set_label_position("right")
                 ax.set_ylabel(case, fontsize=9)
     fig.suptitle("stability scan: o bounded (number: error), x unbounded", fontsize=10)
     fig.tight_layout()
+    if path is None:
+        return fig
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def _zero_position(param):
-    return {"delta": 1e-3, "alpha": 5e-3, "nu": 1e-7}.get(param, 1e-3)
+    return {"delta": 1e-3, "alpha": 5e-3, "nu": 1e-7, "delta_at_cfl2": 1e-3}.get(param, 1e-3)
 
 
 def main(args):
+    import matplotlib
+    matplotlib.use("Agg")
     from .machine import describe
     from .sweep import sweep
     import json
@@ -186,6 +197,8 @@ def main(args):
     if args.quick:
         pts = [dict(p, resolution=min(p["resolution"], 8), t_end=p["t_end"] / 10) for p in pts
                if p["parameter"] == "cfl" and p["value"] in (0.3, 2.0)]
+    if args.only:
+        pts = [p for p in pts if p["parameter"] in args.only]
 
     partial = os.path.join(args.out, "stability.partial.jsonl")
     if os.path.exists(partial):
