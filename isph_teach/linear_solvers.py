@@ -171,9 +171,10 @@ def _solve_numba(A, b, x0, settings, method, bnorm):
         csr, s = A, 0.0
     csr = sp.csr_matrix(csr)
     n = csr.shape[0]
-    indptr = csr.indptr.astype(np.int64)
-    indices = csr.indices.astype(np.int64)
-    data = csr.data.astype(np.float64)
+    # int32 indices as scipy keeps them: the product is memory-bound, 4 bytes less per entry
+    indptr = csr.indptr.astype(np.int32, copy=False)
+    indices = csr.indices.astype(np.int32, copy=False)
+    data = csr.data.astype(np.float64, copy=False)
     if settings.preconditioner == "jacobi":
         d = A.diagonal()
         inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
