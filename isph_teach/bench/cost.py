@@ -102,6 +102,7 @@ def main(args):
     import json
     from .machine import describe
     os.makedirs(args.out, exist_ok=True)
+    machine = describe()     # before the runs: the code they ran
     cases = args.cases or list(CASES)
     resolutions = FULL_RESOLUTIONS if args.full else RESOLUTIONS
     if args.quick:
@@ -120,7 +121,6 @@ def main(args):
                           f"(solve {row['us_ppe_solve']:.2f}, operators "
                           f"{row['us_operators']:.2f}, neighbours {row['us_neighbours']:.2f})",
                           flush=True)
-    machine = describe()
     k = growth_exponents(rows)
     path = os.path.join(args.out, "cost.csv")
     with open(path, "w", newline="") as fh:

@@ -20,8 +20,10 @@ def git_commit():
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
                                 text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=here, capture_output=True, text=True).stdout.strip()
+        # "dirty" when the package's own sources differ from the commit
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                os.path.dirname(here)], cwd=here, capture_output=True,
+                               text=True).stdout.strip()
         return commit + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

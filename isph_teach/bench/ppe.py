@@ -107,13 +107,13 @@ def main(args):
     import json
     from .machine import describe
     os.makedirs(args.out, exist_ok=True)
+    machine = describe()     # before the runs: the code they ran
     rows = []
     configs = list(CONFIGS)
     for config in configs:
         kw = dict(rtols=(1e-4, 1e-8), methods=("bicgstab", "numba"),
                   preconditioners=("jacobi",), repeats=1) if args.quick else {}
         rows += measure(config, **kw)
-    machine = describe()
     path = os.path.join(args.out, "ppe.csv")
     with open(path, "w", newline="") as fh:
         fh.write(f"# isph_teach ppe suite; commit {machine['commit']}\n")

@@ -193,6 +193,7 @@ def main(args):
     from .sweep import sweep
     import json
     os.makedirs(args.out, exist_ok=True)
+    machine = describe()     # before the runs: the code they ran
     pts = points(cases=args.cases, schemes=args.schemes, full=args.full)
     if args.quick:
         pts = [dict(p, resolution=min(p["resolution"], 8), t_end=p["t_end"] / 10) for p in pts
@@ -210,7 +211,6 @@ def main(args):
         with open(partial, "a") as fh:      # rows so far, should the scan be stopped
             fh.write(json.dumps(classify(dict(row)), default=str) + "\n")
     rows = [classify(r) for r in sweep(pts, max_workers=args.workers, progress=progress)]
-    machine = describe()
     header = [f"isph_teach stability scan; commit {machine['commit']}",
               f"command: python -m isph_teach.bench {' '.join(args.argv)}",
               f"machine: {machine['cpu']}, {machine['cores']} cores"]

@@ -109,6 +109,7 @@ def main(args):
     from .machine import describe
     from .sweep import sweep
     os.makedirs(args.out, exist_ok=True)
+    machine = describe()     # before the runs: the code they ran
     pts = points(args.cases, args.schemes, quick=args.quick)
 
     def progress(i, n, row):
@@ -119,7 +120,6 @@ def main(args):
     for r in rows:
         r["error"] = error_of(r)
         r.setdefault("wall_seconds", math.nan)
-    machine = describe()
     path = os.path.join(args.out, "tradeoff.csv")
     with open(path, "w", newline="") as fh:
         fh.write(f"# isph_teach tradeoff suite; commit {machine['commit']}\n")
