@@ -1,5 +1,5 @@
-"""Command line: ``isph-teach run SCENE ...``, ``isph-teach scenes`` (a thin layer over
-:func:`isph_teach.run`). Bad input exits with status 2 and one line saying what and why."""
+"""Command line: ``isph-teach run SCENE ...``, ``isph-teach compare SCENE ...``,
+``isph-teach scenes`` (a thin layer over :func:`isph_teach.run`). Bad input exits with status 2 and one line saying what and why."""
 import argparse
 import json
 import math
@@ -76,7 +76,73 @@ def build_parser():
     r.add_argument("--out", help="output directory (default runs/SCENE-SCHEME-RES)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     sub.add_parser("scenes", help="list scenes and their parameters")
+    c = sub.add_parser("compare", help="run one scene under several schemes, side-by-side "
+                       "figures and tables")
+    c.add_argument("scene", help="spheric2")
+    c.add_argument("--schemes", default="isph,delta-isph,brookshaw-isph",
+                   help="comma-separated schemes")
+    c.add_argument("--resolution", type=_positive("--resolution"), required=True)
+    c.add_argument("--t-end", type=_positive("--t-end"), required=True, help="simulated time [s]")
+    c.add_argument("--field-times", default=None,
+                   help="times [s] of the pressure-field figures (comma-separated; default "
+                   "0.5,0.9,2,4 s, those up to --t-end)")
+    c.add_argument("--rtol", type=_positive("--rtol"), default=1e-8)
+    c.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
+    c.add_argument("--preconditioner", choices=PRECONDITIONERS, default="jacobi")
+    c.add_argument("--reuse", action="store_true",
+                   help="redraw from the runs saved in OUT/<scheme>/result.pkl, do not run")
+    c.add_argument("--ppe-study", action="store_true",
+                   help="also count PPE iterations of every system on the same particle "
+                   "configurations (equal rtol and preconditioner)")
+    c.add_argument("--out", required=True, help="output directory")
+    c.add_argument("--quiet", action="store_true")
     return p
+
+
+def _times(text):
+    try:
+        out = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"--field-times must be comma-separated numbers, got {text!r}") from None
+    if not out or any(not math.isfinite(v) or v < 0 for v in out):
+        raise UsageError(f"--field-times must be numbers >= 0, got {text!r}")
+    return out
+
+
+def cmd_compare(args):
+    from .compare import COMPARABLE, compare, parse_schemes
+    if args.scene not in COMPARABLE:
+        raise UsageError(f"compare supports {', '.join(COMPARABLE)}, got {args.scene!r}")
+    try:
+        schemes = parse_schemes(args.schemes)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.field_times is None:
+        from .compare import DEFAULT_FIELD_TIMES
+        times = [v for v in DEFAULT_FIELD_TIMES if v <= args.t_end] or [args.t_end]
+    else:
+        times = _times(args.field_times)
+    bad = [v for v in times if v > args.t_end]
+    if bad:
+        raise UsageError(f"--field-times {bad} are after --t-end {args.t_end:g}")
+    try:
+        results, files = compare(args.scene, schemes, args.resolution, args.t_end, args.out,
+                                 field_times=times, reuse=args.reuse, rtol=args.rtol,
+                                 preconditioner=args.preconditioner, method=args.solver,
+                                 progress=not args.quiet)
+    except (ValueError, FileNotFoundError) as exc:
+        raise UsageError(str(exc)) from None
+    if args.ppe_study:
+        from .ppe_study import write_ppe_study
+        files += write_ppe_study(results, args.out, rtol=args.rtol)
+    for r in results:
+        s = r.summary()
+        print(f"{r.scheme.describe():<34} steps {s['steps']}  wall {s['wall_seconds']:.0f} s  "
+              f"PPE it mean {s['ppe_iterations_mean']:.1f} max {s['ppe_iterations_max']}  "
+              f"failures {s['ppe_failures']}")
+    for f in files:
+        print(f"wrote {f}")
+    return 0
 
 
 def _parse_sets(items, scene_cls):
@@ -151,6 +217,8 @@ def main(argv=None):
     try:
         if args.command == "scenes":
             return cmd_scenes()
+        if args.command == "compare":
+            return cmd_compare(args)
         return cmd_run(args)
     except UsageError as exc:
         print(f"isph-teach: error: {exc}", file=sys.stderr)

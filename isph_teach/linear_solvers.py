@@ -35,7 +35,12 @@ class SolverSettings:
     method: ``auto`` (CG for a symmetric system, BiCGSTAB otherwise), ``cg``, ``bicgstab``,
     ``gmres`` or ``direct`` (sparse LU; for small systems). rtol: relative tolerance on
     ``||b - A p|| / ||b||``. record_history: keep the residual of every iteration (costs one
-    extra matrix-vector product per iteration for CG/BiCGSTAB).
+    extra matrix-vector product per iteration for CG/BiCGSTAB). fallback: ``gmres`` (default)
+    retries a BiCGSTAB solve that did not converge with GMRES(50) from the same initial guess
+    (BiCGSTAB can break down and diverge on the hard systems of an impact: measured on
+    spheric2 at H/dx = 32, relative residual 1e13 after 2000 iterations where GMRES converges
+    in 114); the SolveInfo then reports method ``bicgstab+gmres`` and the iterations of both.
+    ``none`` keeps the failed result (for counting iterations of one method alone).
     """
 
     method: str = "auto"
@@ -43,8 +48,11 @@ class SolverSettings:
     rtol: float = 1e-8
     maxiter: int = 2000
     record_history: bool = True
+    fallback: str = "gmres"
 
     def __post_init__(self):
+        if self.fallback not in ("gmres", "none"):
+            raise ValueError(f"solver fallback must be 'gmres' or 'none', got {self.fallback!r}")
         if self.method not in METHODS:
             raise ValueError(f"unknown solver method {self.method!r}; choose one of {METHODS}")
         if self.preconditioner not in PRECONDITIONERS:
@@ -128,6 +136,18 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
         res = float(np.linalg.norm(b - A @ x)) / bnorm
         ok = bool(np.isfinite(res) and res <= max(settings.rtol, 1e-10))
         return x, SolveInfo("direct", "none", 1, res, ok, [res])
+    x, info = _krylov(A, b, x0, settings, method, bnorm)
+    if not info.converged and method == "bicgstab" and settings.fallback == "gmres":
+        x2, info2 = _krylov(A, b, x0, settings, "gmres", bnorm)
+        if info2.residual < info.residual or not np.isfinite(info.residual):
+            x = x2
+            info = SolveInfo("bicgstab+gmres", settings.preconditioner,
+                             info.iterations + info2.iterations, info2.residual,
+                             info2.converged, info.history + info2.history)
+    return x, info
+
+
+def _krylov(A, b, x0, settings, method, bnorm):
     M = _preconditioner(A, settings.preconditioner)
     history = []
     if method == "gmres":

@@ -1,9 +1,11 @@
-"""Writing a run directory: summary.json, parameters.json, history.csv, probes.csv and
-snapshots/NNNNNN.npz (positions, velocities, pressure, particle kind)."""
+"""Writing a run directory: summary.json, parameters.json, history.csv, probes.csv,
+snapshots/NNNNNN.npz (positions, velocities, pressure, particle kind) and, for a scene with a
+``write_figures(result, out_dir)`` method, its figures (a figure that fails only warns)."""
 import csv
 import json
 import os
 import platform
+import warnings
 from dataclasses import asdict
 
 import numpy as np
@@ -57,6 +59,12 @@ def write_run(result, out_dir):
     os.makedirs(snap_dir, exist_ok=True)
     for snap in result.snapshots:
         np.savez_compressed(os.path.join(snap_dir, f"{int(snap['step']):06d}.npz"), **snap)
+    figures = getattr(result.scene, "write_figures", None)
+    if figures is not None:
+        try:
+            figures(result, out_dir)
+        except Exception as exc:  # noqa: BLE001 - figures must not lose the run's data
+            warnings.warn(f"figures of {result.scene.name} not written: {exc}", stacklevel=2)
     # summary last: its presence means the other files are complete
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)

@@ -128,7 +128,8 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     resolution : particles per the scene's reference length (needed with a scene name).
     t_end : simulated time [s].
     timestep : TimeStepRule (default: the rule with its default constants).
-    snapshot_every : simulated seconds between snapshots (default t_end / 10).
+    snapshot_every : simulated seconds between snapshots (default: the scene's
+        ``snapshot_every`` attribute if it has one, else t_end / 10).
     out_dir : if given, summary.json, probes.csv, snapshots and parameters are written there.
     progress : show a progress bar (tqdm) when the run lasts more than two seconds.
     max_ppe_failures : raise PressureSolveFailed after this many unconverged solves.
@@ -155,7 +156,7 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     model, state = scene.build(layers)
     result = Result(scene, scheme, model, state, t_end)
     probe_set = ProbeSet(*scene.probes())
-    snapshot_every = snapshot_every or t_end / 10.0
+    snapshot_every = snapshot_every or getattr(scene, "snapshot_every", None) or t_end / 10.0
     result.volume_start = interior_kernel_sum(state, model)
     result._record(None, None, None)
     result._sample_probes(probe_set)

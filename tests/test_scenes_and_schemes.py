@@ -7,7 +7,7 @@ import pytest
 from isph_teach import SCENES, SCHEMES, SchemeConfig, TimeStepRule, make_scene, run
 
 SMOKE = {"hydrostatic": (8, 0.05), "dambreak": (8, 0.02), "taylor-green": (16, 0.02),
-         "elliptical-drop": (10, 0.0005)}
+         "elliptical-drop": (10, 0.0005), "spheric2": (8, 0.05)}
 
 
 @pytest.mark.parametrize("scheme", SCHEMES)

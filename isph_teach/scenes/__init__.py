@@ -2,10 +2,11 @@
 from .dambreak import DamBreakScene
 from .elliptical_drop import EllipticalDropScene
 from .hydrostatic import HydrostaticScene
+from .spheric2 import Spheric2Scene
 from .taylor_green import TaylorGreenScene
 
 SCENES = {cls.name: cls for cls in (HydrostaticScene, DamBreakScene, TaylorGreenScene,
-                                    EllipticalDropScene)}
+                                    EllipticalDropScene, Spheric2Scene)}
 
 
 def make_scene(name, resolution, **params):

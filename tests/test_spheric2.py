@@ -1,0 +1,198 @@
+"""SPHERIC Test 2 section: geometry, probes on walls, metrics, reference-missing path, CLI."""
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.spatial import cKDTree
+
+from isph_teach import SolverSettings, make_scene, run, solve_linear
+from isph_teach import spheric2_metrics as sm
+from isph_teach.cli import main
+from isph_teach.probes import ProbeSet
+from isph_teach.state import make_state
+
+
+@pytest.mark.parametrize("res", [8, 20, 32])
+def test_geometry_box_solid_no_overlap_probes_on_faces(res):
+    sc = make_scene("spheric2", res)
+    model, st = sc.build(6)
+    geo, dx = sc.geometry(), sc.dx
+    f = st.is_fluid
+    # no two particles closer than dx (no overlap of box, floor, end walls, fluid)
+    d, _ = cKDTree(np.c_[st.x, st.y]).query(np.c_[st.x, st.y], k=2)
+    assert d[:, 1].min() >= dx * (1 - 1e-9)
+    # no fluid inside the box or the walls
+    inside = (st.x > geo["box_x0"]) & (st.x < geo["box_x1"]) & (st.y < geo["box_top"])
+    assert not np.any(inside & f)
+    assert np.all(st.y[f] > 0) and np.all(st.x[f] > geo["tank_x0"])
+    assert np.all(st.x[f] < geo["tank_x1"])
+    # the box is solid: every lattice cell of it holds a wall particle
+    box = inside & ~f & (st.y > 0)
+    nx = int(round((geo["box_x1"] - geo["box_x0"]) / dx))
+    assert len(np.unique(np.round(st.x[box] / dx, 6))) == nx
+    ny_expected = int(np.sum(geo["box_top"] - dx * (np.arange(100) + 0.5) >= 0.5 * dx - 1e-12))
+    assert box.sum() == nx * ny_expected
+    # faces exact where the probes sit
+    assert st.x[box].max() == pytest.approx(0.8245 - 0.5 * dx)
+    assert st.y[box].max() == pytest.approx(0.161 - 0.5 * dx)
+    assert abs(geo["box_x0"] - 0.6635) <= 0.5 * dx + 1e-12
+    assert abs(geo["tank_x1"] - 3.22) <= 0.5 * dx + 1e-12
+    # water column: 0.55 m deep, from about x = 1.992 to the right wall
+    assert st.y[f].max() == pytest.approx(geo["column_height"] - 0.5 * dx)
+    assert st.x[f].min() == pytest.approx(geo["column_x0"] + 0.5 * dx)
+    assert abs(geo["column_x0"] - 1.992) <= 0.5 * dx + 1e-12
+    pp, gg = sc.probes()
+    assert [p[0] for p in pp] == [f"P{i}" for i in range(1, 9)]
+    assert [p[1:] for p in pp[:4]] == [(0.8245, z) for z in (0.021, 0.061, 0.101, 0.141)]
+    assert [p[1:] for p in pp[4:]] == [(x, 0.161) for x in (0.8035, 0.7635, 0.7235, 0.6835)]
+    assert gg == [("H1", 0.496), ("H2", 0.992), ("H3", 1.488), ("H4", 2.638)]
+
+
+def test_probe_on_box_reads_fluid_only_hydrostatic():
+    """Still water 0.4 m deep in front of and over the box; walls carry a bogus pressure."""
+    sc = make_scene("spheric2", 32)
+    model, st0 = sc.build(6)
+    dx, rho, g, depth = sc.dx, sc.rho, sc.g, 0.4
+    geo = sc.geometry()
+    xs = np.arange(geo["box_x0"] + 0.5 * dx, 1.6, dx)
+    ys = np.arange(0.5 * dx, depth, dx)
+    X, Y = [a.ravel() for a in np.meshgrid(xs, ys, indexing="ij")]
+    keep = ~((X < geo["box_x1"]) & (Y < geo["box_top"]))
+    X, Y = X[keep], Y[keep]
+    f = ~st0.is_fluid
+    st = make_state((X, Y), (0 * X, 0 * X), rho * g * (depth - Y),
+                    (st0.x[f], st0.y[f]), np.full(f.sum(), 1e6), dx)
+    out = ProbeSet(*sc.probes()).sample(st, model)
+    for name, px, pz in sc.probes()[0]:
+        exact = rho * g * (depth - pz)
+        assert abs(out[name] - exact) < 1.5 * rho * g * dx, (name, out[name], exact)
+    # dry probe reads 0
+    st.y[st.is_fluid] += 10.0
+    assert ProbeSet(*sc.probes()).sample(st, model)["P1"] == 0.0
+
+
+def test_noise_index_of_sine_and_white_noise():
+    t = np.arange(0.0, 6.0, 1e-3)
+    sine = 1000.0 * np.sin(2 * np.pi * 1.0 * t)
+    assert sm.noise_index(t, sine, 0.5, 5.0) < 1e-3 * 1000.0
+    rng = np.random.default_rng(1)
+    noisy = sine + rng.normal(0.0, 50.0, t.size)
+    n = sm.noise_index(t, noisy, 0.5, 5.0)
+    assert n == pytest.approx(50.0 * math.sqrt(20 / 21), rel=0.05)
+    # uneven sampling (like a run's time steps) gives the same answer for a smooth signal
+    tu = np.sort(rng.uniform(0, 6, 9000))
+    assert sm.noise_index(tu, 1000 * np.sin(2 * np.pi * tu), 0.5, 5.0) < 1.0
+    with pytest.raises(ValueError, match="too short"):
+        sm.noise_index(t[:15], sine[:15], 0.0, 0.01)
+    with pytest.raises(ValueError, match="same length|one length"):
+        sm.noise_index(t, sine[:-1], 0.5, 5.0)
+
+
+@pytest.mark.parametrize("shift", [0.05, -0.08, 0.0])
+def test_lag_of_shifted_copy_is_recovered(shift):
+    t = np.arange(0.0, 6.0, 1e-3)
+    ref = 0.25 * np.clip(t - 0.37, 0, None) ** 0.5 * np.exp(-0.3 * t) + 0.05 * np.sin(3 * t)
+    sim_t = np.arange(0.0, 6.0, 7.3e-4)
+    sim = np.interp(sim_t - shift, t, ref)
+    lag, corr = sm.time_lag(sim_t, sim, t, ref, 0.2, 4.5)
+    assert lag == pytest.approx(shift, abs=1.5e-3) and corr > 0.999
+    assert sm.rms_error(t, ref, t, ref, 0.2, 4.5) == pytest.approx(0.0, abs=1e-12)
+    assert sm.rms_error(t, ref + 0.01, t, ref, 0.2, 4.5) == pytest.approx(0.01)
+
+
+def _fake_probes(t_end=2.0):
+    t = np.arange(0.0, t_end, 1e-3)
+    pr = {"t": list(t)}
+    for name in sm.PRESSURE:
+        pr[name] = list(1000 * np.exp(-((t - 0.5) / 0.1) ** 2))
+    for name in sm.HEIGHT:
+        pr[name] = list(0.2 * np.clip(t - 0.3, 0, 1))
+    return pr
+
+
+def test_metrics_without_reference_skip_comparison(monkeypatch):
+    def missing():
+        raise FileNotFoundError("reference set 'spheric2-experiment' not found in [...]")
+    monkeypatch.setattr(sm, "experiment", missing)
+    out = sm.probe_metrics(_fake_probes())
+    assert "not found" in out["reference"]
+    assert out["P3"]["peak"] == pytest.approx(1000.0) and out["P3"]["peak_time"] == 0.5
+    assert all("rms_error" not in out[k] and "experiment" not in out[k] for k in sm.PRESSURE)
+    assert "metrics_note" in out and out["metric_windows"]["noise"] == [0.5, pytest.approx(1.999)]
+
+
+def test_reference_lookup_raises_clear_error(monkeypatch, tmp_path):
+    import isph_teach.reference as ref
+    monkeypatch.setattr(ref, "_candidates", lambda d: iter([str(tmp_path)]))
+    with pytest.raises(FileNotFoundError, match="spheric_test2.*not found"):
+        sm.experiment()
+
+
+def test_metrics_with_reference_windows_and_lag():
+    try:
+        exp = sm.experiment()
+    except FileNotFoundError:
+        pytest.skip("shared/reference not beside the repository")
+    t = np.arange(0.0, 6.0, 1e-3)
+    probes = {"t": t}
+    for name in sm.PRESSURE + sm.HEIGHT:
+        probes[name] = np.interp(t - 0.04, exp[0], exp[1][name])   # the experiment, 40 ms late
+    out = sm.probe_metrics(probes)
+    assert out["metric_windows"]["height_rms"] == [0.2, 4.5]
+    assert out["H2"]["lag_xcorr"] == pytest.approx(0.04, abs=2e-3)
+    assert out["H2"]["arrival_lag"] == pytest.approx(0.04, abs=3e-3)
+    assert out["H2"]["rms_error"] < 0.02
+    assert out["P1"]["experiment"]["peak"] == pytest.approx(11239.4)
+    assert "metrics_note" not in out
+
+
+def test_solver_falls_back_to_gmres_when_bicgstab_fails():
+    n = 60
+    A = sp.diags([-1.0, 2.2, -1.0], [-1, 0, 1], shape=(n, n)).tocsr()
+    b = np.ones(n)
+    x, info = solve_linear(A, b, settings=SolverSettings(method="bicgstab", maxiter=1))
+    assert info.method == "bicgstab+gmres" and info.converged and info.iterations > 1
+    assert np.linalg.norm(A @ x - b) < 1e-6 * np.linalg.norm(b)
+    _, info = solve_linear(A, b, settings=SolverSettings(method="bicgstab", maxiter=1,
+                                                         fallback="none"))
+    assert info.method == "bicgstab" and not info.converged
+
+
+def test_cli_run_writes_probes_summary_and_figures(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "spheric2", "--scheme", "delta-isph", "--resolution", "8",
+                 "--t-end", "0.05", "--out", str(out), "--quiet"]) == 0
+    with open(out / "probes.csv") as fh:
+        header = next(csv.reader(fh))
+    assert header == ["t"] + [f"P{i}" for i in range(1, 9)] + [f"H{i}" for i in range(1, 5)]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed" and "P3" in s and "noise_index" not in s["P3"]
+    assert s["metric_windows"]["noise"] is None      # t_end before the window: skipped
+    assert (out / "figure_probes_P1-P8.png").stat().st_size > 1000
+    assert (out / "figure_pressure_fields.png").exists()
+
+
+def test_cli_compare_and_ppe_study(tmp_path, capsys):
+    assert main(["compare", "spheric2", "--schemes", "isph,wcsph", "--resolution", "8",
+                 "--t-end", "0.05", "--out", str(tmp_path)]) == 2
+    assert "unknown scheme" in capsys.readouterr().err
+    assert main(["compare", "spheric2", "--resolution", "8", "--t-end", "0.05",
+                 "--field-times", "1.0", "--out", str(tmp_path)]) == 2
+    assert main(["compare", "spheric2", "--schemes", "isph,delta-isph", "--resolution", "8",
+                 "--t-end", "0.04", "--field-times", "0.02,0.04", "--out", str(tmp_path),
+                 "--quiet", "--ppe-study"]) == 0
+    for name in ("spheric2_pressure_fields.png", "spheric2_P3.png", "spheric2_H2.png",
+                 "spheric2_P3.csv", "spheric2_ppe_iterations.csv", "ppe_study.json"):
+        assert (tmp_path / name).stat().st_size > 100, name
+    study = json.loads((tmp_path / "ppe_study.json").read_text())
+    entry = study["summary"]["bicgstab/jacobi/zero"]
+    assert entry["brookshaw_unconverged"] == 0 and entry["dg+delta_iterations_mean"] > 0
+    # --reuse redraws from the saved runs without running
+    assert main(["compare", "spheric2", "--schemes", "isph", "--resolution", "8",
+                 "--t-end", "0.04", "--field-times", "0.04", "--out", str(tmp_path),
+                 "--quiet", "--reuse"]) == 0
+    assert main(["compare", "spheric2", "--schemes", "brookshaw-isph", "--resolution", "8",
+                 "--t-end", "0.04", "--out", str(tmp_path), "--quiet", "--reuse"]) == 2
