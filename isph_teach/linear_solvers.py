@@ -37,9 +37,12 @@ class SolverSettings:
     ``||b - A p|| / ||b||``. record_history: keep the residual of every iteration (costs one
     extra matrix-vector product per iteration for CG/BiCGSTAB). fallback: ``gmres`` (default)
     retries a BiCGSTAB solve that did not converge with GMRES(50) from the same initial guess
-    (BiCGSTAB can break down and diverge on the hard systems of an impact: measured on
-    spheric2 at H/dx = 32, relative residual 1e13 after 2000 iterations where GMRES converges
-    in 114); the SolveInfo then reports method ``bicgstab+gmres`` and the iterations of both.
+    and the same iteration budget, then, if that fails too, with a sparse LU (BiCGSTAB can
+    break down and diverge on the hard systems of an impact: measured on spheric2 at
+    H/dx = 32, relative residual 1e13 after 2000 iterations where GMRES converges in 114,
+    and a later system on which GMRES stagnated); the SolveInfo then reports method
+    ``bicgstab+gmres`` (or ``bicgstab+gmres+direct``), the iterations of all attempts and
+    the best residual.
     ``none`` keeps the failed result (for counting iterations of one method alone).
     """
 
@@ -138,13 +141,32 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
         return x, SolveInfo("direct", "none", 1, res, ok, [res])
     x, info = _krylov(A, b, x0, settings, method, bnorm)
     if not info.converged and method == "bicgstab" and settings.fallback == "gmres":
-        x2, info2 = _krylov(A, b, x0, settings, "gmres", bnorm)
-        if info2.residual < info.residual or not np.isfinite(info.residual):
-            x = x2
-            info = SolveInfo("bicgstab+gmres", settings.preconditioner,
-                             info.iterations + info2.iterations, info2.residual,
-                             info2.converged, info.history + info2.history)
+        x, info = _fallback(A, b, x0, settings, bnorm, x, info)
     return x, info
+
+
+def _fallback(A, b, x0, settings, bnorm, x, info):
+    """GMRES(50) with the same iteration budget (maxiter inner iterations), then sparse LU."""
+    capped = SolverSettings(method="gmres", preconditioner=settings.preconditioner,
+                            rtol=settings.rtol, maxiter=max(settings.maxiter // 50, 1),
+                            record_history=settings.record_history, fallback="none")
+    steps = [(x, info)]
+    x2, info2 = _krylov(A, b, x0, capped, "gmres", bnorm)
+    steps.append((x2, info2))
+    label = "bicgstab+gmres"
+    if not info2.converged and A.shape[0] <= 200_000 and not isinstance(A, _GaugedOperator):
+        x3 = spla.spsolve(A.tocsc(), b)
+        r3 = float(np.linalg.norm(b - A @ x3)) / bnorm
+        steps.append((x3, SolveInfo("direct", "none", 1, r3,
+                                    bool(np.isfinite(r3) and r3 <= 10.0 * settings.rtol),
+                                    [r3])))
+        label = "bicgstab+gmres+direct"
+    x_best, best = min(steps, key=lambda s: s[1].residual if np.isfinite(s[1].residual)
+                       else np.inf)
+    its = sum(s[1].iterations for s in steps)
+    hist = [h for s in steps for h in s[1].history]
+    return x_best, SolveInfo(label, settings.preconditioner, its, best.residual,
+                             best.converged, hist)
 
 
 def _krylov(A, b, x0, settings, method, bnorm):

@@ -60,7 +60,8 @@ def systems_at(snapshot, model, dt, free_surface_threshold=1.5):
 
 def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
     """Rows (dict) of iteration counts for every system x solver x initial guess at the
-    snapshots of ``result`` (all but t = 0 by default)."""
+    snapshots of ``result`` (all but t = 0 by default). At most ``maxiter`` iterations per
+    solve (GMRES: maxiter / 50 restart cycles); an unconverged solve counts its maxiter."""
     from .timestep import TimeStepRule
     rule = TimeStepRule()
     model = result.model
@@ -76,8 +77,10 @@ def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
         systems, p_old = systems_at(snap, model, dt)
         for name, sysm in systems.items():
             for method, prec in METHODS:
+                # scipy counts GMRES's maxiter in restart cycles of 50
+                cap = max(maxiter // 50, 1) if method == "gmres" else maxiter
                 s = SolverSettings(method=method, preconditioner=prec, rtol=rtol,
-                                   maxiter=maxiter, record_history=False, fallback="none")
+                                   maxiter=cap, record_history=False, fallback="none")
                 for guess in ("zero", "warm"):
                     x0 = None if guess == "zero" else np.where(sysm.fixed, 0.0, p_old)
                     with np.errstate(all="ignore"):  # a diverging BiCGSTAB overflows
