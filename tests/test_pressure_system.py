@@ -44,8 +44,13 @@ def test_reported_residual_is_the_true_residual(tank):
 def test_non_convergence_is_reported_not_hidden(tank):
     st, pairs, level, ux, uy = tank
     s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
-    _, info = solve_linear(s.A, s.b, settings=SolverSettings(method="bicgstab", maxiter=2))
+    _, info = solve_linear(s.A, s.b, settings=SolverSettings(method="bicgstab", maxiter=2,
+                                                             fallback="none"))
     assert not info.converged and info.residual > 1e-8
+    # the default fallback (GMRES, then LU) says that it was needed and what it reached
+    x, info = solve_linear(s.A, s.b, settings=SolverSettings(method="bicgstab", maxiter=2))
+    assert info.method.startswith("bicgstab+gmres") and info.iterations > 2
+    assert info.residual == pytest.approx(np.linalg.norm(s.b - s.A @ x) / np.linalg.norm(s.b))
 
 
 def test_wall_rows_reproduce_hydrostatic_pressure():
