@@ -33,11 +33,13 @@ def test_geometry_box_solid_no_overlap_probes_on_faces(res):
     box = inside & ~f & (st.y > 0)
     nx = int(round((geo["box_x1"] - geo["box_x0"]) / dx))
     assert len(np.unique(np.round(st.x[box] / dx, 6))) == nx
-    ny_expected = int(np.sum(geo["box_top"] - dx * (np.arange(100) + 0.5) >= 0.5 * dx - 1e-12))
-    assert box.sum() == nx * ny_expected
-    # faces exact where the probes sit
+    ny = int(np.floor(0.161 / dx))
+    assert box.sum() == nx * ny
+    # faces exact where the probes sit; no tunnel between the box and the floor
+    dy = 0.161 / ny
     assert st.x[box].max() == pytest.approx(0.8245 - 0.5 * dx)
-    assert st.y[box].max() == pytest.approx(0.161 - 0.5 * dx)
+    assert st.y[box].max() == pytest.approx(0.161 - 0.5 * dy)
+    assert st.y[box].min() == pytest.approx(0.5 * dy) and dx <= dy < 1.5 * dx
     assert abs(geo["box_x0"] - 0.6635) <= 0.5 * dx + 1e-12
     assert abs(geo["tank_x1"] - 3.22) <= 0.5 * dx + 1e-12
     # water column: 0.55 m deep, from about x = 1.992 to the right wall

@@ -9,8 +9,10 @@ H = 0.55 m.
 
 Discretisation. One dx lattice whose cell faces pass exactly through the box's front face
 (x = 0.8245) and the floor (y = 0); the box is a *solid* block of wall particles on that
-lattice in x, shifted vertically so that its top face is exactly z = 0.161 (its lowest row
-stays at least dx above the floor's top row, so no two wall particles are closer than dx).
+lattice in x; vertically its rows are evenly spaced by dy = 0.161 / floor(0.161 / dx)
+(>= dx; 1.04 dx at H/dx = 32) from the floor, so that its top face is exactly z = 0.161
+and its lowest row is (dx + dy)/2 above the floor's top row (no gap, no overlap); its
+particles keep the volume dx^2 like every other particle.
 The tank's end walls and the box's back face sit on the nearest lattice face to their
 nominal position (within dx/2); ``geometry()`` gives the positions actually used.
 
@@ -88,12 +90,15 @@ class Spheric2Scene(Scene):
         top = dx * math.ceil(self.wall_height / dx)
         tx, ty = lattice_walls([(x0 - t, x1 + t), (x0 - t, x0), (x1, x1 + t)],
                                [(-t, 0.0), (0.0, top), (0.0, top)], dx)
-        # box: columns of the lattice, rows hanging from the exact top face
+        # box: columns of the lattice; rows evenly spaced by dy = top / floor(top / dx) >= dx
+        # from the floor to the exact top face (a larger gap between the box's lowest row
+        # and the floor was a tunnel: at H/dx = 32 delta-isph particles entered it at the
+        # back corner and crossed the box, t = 1.2-1.3 s)
         bx0, bx1, btop = geo["box_x0"], geo["box_x1"], geo["box_top"]
         nx = int(round((bx1 - bx0) / dx))
+        ny = max(int(np.floor(btop / dx + 1e-9)), 1)
         xs = bx0 + dx * (np.arange(nx) + 0.5)
-        ys = btop - dx * (np.arange(int(btop / dx) + 1) + 0.5)
-        ys = ys[ys >= 0.5 * dx - 1e-12]      # >= dx above the floor's top row (y = -dx/2)
+        ys = (btop / ny) * (np.arange(ny) + 0.5)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         return np.r_[tx, gx.ravel()], np.r_[ty, gy.ravel()]
 
