@@ -156,6 +156,8 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     model, state = scene.build(layers)
     result = Result(scene, scheme, model, state, t_end)
     probe_set = ProbeSet(*scene.probes())
+    # optional scene hook after each step (e.g. a wall-penetration safeguard)
+    after_step = getattr(scene, "after_step", None)
     snapshot_every = snapshot_every or getattr(scene, "snapshot_every", None) or t_end / 10.0
     result.volume_start = interior_kernel_sum(state, model)
     result._record(None, None, None)
@@ -175,6 +177,8 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
             dt = min(dt, t_end - state.t) if t_end - state.t > 1e-3 * dt else dt
             step_start = time.perf_counter()
             rec, ctx_pairs, level = advance(state, model, scheme, dt)
+            if after_step is not None:
+                after_step(state)
             if len(result.history) == 0:
                 # the first step pays numba's compilation (from cache: loading)
                 result.compile_seconds = time.perf_counter() - step_start

@@ -45,7 +45,8 @@ class Spheric2Scene(Scene):
         "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
         "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
         "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
-        "wall_height": Param(1.0, "m", "height of the tank's end walls (experiment: 1 m)",
+        "wall_height": Param(1.5, "m", "height of the end walls (experiment: 1 m; in 2D the "
+                             "run-up on the left wall reaches 1 m at t = 0.93 s)",
                              0.6, 10.0),
     }
     TANK_LENGTH = 3.22
@@ -127,6 +128,50 @@ class Spheric2Scene(Scene):
                       domain=(geo["tank_x0"] - m, geo["tank_x1"] + m, -m, 10.0))
         return model, state
 
+    def after_step(self, state):
+        """Safeguard against wall penetration; returns how many particles it moved.
+
+        The wall rows do not stop every fast particle: at H/dx = 32 (delta-isph) the jet
+        that overtops the box lands behind it at 4-6 m/s and single particles sank into the
+        floor's particle layers, where their pressure exploded (1e9 Pa, dt -> 1e-6 s, then
+        the particle left the domain; t = 1.08 s). A fluid particle found inside a solid
+        (floor y < 0, end walls, box) is put back on the nearest exposed face and loses its
+        velocity component into the solid. Not part of the paper's method; the run's
+        summary counts the corrections (``wall_corrections``) so that one sees how often it
+        acts.
+        """
+        g = self.geometry()
+        f = np.nonzero(state.is_fluid)[0]
+        x, y = state.x[f], state.y[f]
+        moved = np.zeros(len(f), np.bool_)
+        m = y < 0.0                                           # floor
+        y[m] = 0.0
+        state.uy[f[m]] = np.maximum(state.uy[f[m]], 0.0)
+        moved |= m
+        for face, side in ((g["tank_x0"], -1), (g["tank_x1"], 1)):   # end walls
+            m = (x - face) * side > 0
+            x[m] = face
+            ux = state.ux[f[m]]
+            state.ux[f[m]] = np.minimum(ux, 0.0) if side > 0 else np.maximum(ux, 0.0)
+            moved |= m
+        bx0, bx1, bt = g["box_x0"], g["box_x1"], g["box_top"]
+        m = (x > bx0) & (x < bx1) & (y < bt)                  # box: nearest of 3 faces
+        if m.any():
+            d = np.stack([x[m] - bx0, bx1 - x[m], bt - y[m]])
+            k = np.argmin(d, axis=0)
+            idx = f[m]
+            xm, ym = x[m], y[m]
+            xm[k == 0], xm[k == 1], ym[k == 2] = bx0, bx1, bt
+            x[m], y[m] = xm, ym
+            state.ux[idx[k == 0]] = np.minimum(state.ux[idx[k == 0]], 0.0)
+            state.ux[idx[k == 1]] = np.maximum(state.ux[idx[k == 1]], 0.0)
+            state.uy[idx[k == 2]] = np.maximum(state.uy[idx[k == 2]], 0.0)
+            moved |= m
+        state.x[f], state.y[f] = x, y
+        n = int(moved.sum())
+        self.wall_corrections = getattr(self, "wall_corrections", 0) + n
+        return n
+
     def write_figures(self, result, out_dir):
         """Pressure fields, velocity at 0.9 s, P1-P8 and H1-H4 vs experiment, iterations."""
         from ..plotting_spheric2 import write_run_figures
@@ -134,4 +179,6 @@ class Spheric2Scene(Scene):
 
     def metrics(self, result):
         from ..spheric2_metrics import probe_metrics
-        return probe_metrics(result.probes, result.history_arrays())
+        out = {"wall_corrections": int(getattr(self, "wall_corrections", 0))}
+        out.update(probe_metrics(result.probes, result.history_arrays()))
+        return out
