@@ -200,7 +200,7 @@ def test_cli_compare_and_ppe_study(tmp_path, capsys):
                  "--t-end", "0.04", "--out", str(tmp_path), "--quiet", "--reuse"]) == 2
 
 
-def test_after_step_puts_penetrating_particles_back_on_the_face():
+def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
     sc = make_scene("spheric2", 16)
     model, st = sc.build(3)
     g = sc.geometry()
@@ -211,10 +211,11 @@ def test_after_step_puts_penetrating_particles_back_on_the_face():
     st.uy[f] = [-3.0, 0.0, -1.0, 0.2]
     before = st.x.copy(), st.y.copy()
     assert sc.after_step(st) == 4
-    assert st.y[f[0]] == 0.0 and st.uy[f[0]] == 0.0 and st.ux[f[0]] == 1.0
-    assert st.x[f[1]] == g["box_x1"] and st.ux[f[1]] == 0.0
-    assert st.y[f[2]] == g["box_top"] and st.uy[f[2]] == 0.0 and st.ux[f[2]] == 0.5
-    assert st.x[f[3]] == g["tank_x0"] and st.ux[f[3]] == 0.0
+    assert st.y[f[0]] == pytest.approx(0.01) and st.uy[f[0]] == 0.0 and st.ux[f[0]] == 1.0
+    assert st.x[f[1]] == pytest.approx(g["box_x1"] + 0.2 * sc.dx) and st.ux[f[1]] == 0.0
+    assert st.y[f[2]] == pytest.approx(g["box_top"] + 0.1 * sc.dx) and st.uy[f[2]] == 0.0
+    assert st.ux[f[2]] == 0.5
+    assert st.x[f[3]] == pytest.approx(g["tank_x0"] + 0.01) and st.ux[f[3]] == 0.0
     others = np.setdiff1d(np.nonzero(st.is_fluid)[0], f)
     assert np.array_equal(st.x[others], before[0][others])
     assert sc.after_step(st) == 0 and sc.wall_corrections == 4

@@ -135,8 +135,10 @@ class Spheric2Scene(Scene):
         that overtops the box lands behind it at 4-6 m/s and single particles sank into the
         floor's particle layers, where their pressure exploded (1e9 Pa, dt -> 1e-6 s, then
         the particle left the domain; t = 1.08 s). A fluid particle found inside a solid
-        (floor y < 0, end walls, box) is put back on the nearest exposed face and loses its
-        velocity component into the solid. Not part of the paper's method; the run's
+        (floor y < 0, end walls, box) is mirrored back across the nearest exposed face and
+        loses its velocity component into the solid. (Mirrored, not put *on* the face:
+        two particles put on the same corner coincide, and a zero distance makes the
+        pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method; the run's
         summary counts the corrections (``wall_corrections``) so that one sees how often it
         acts.
         """
@@ -145,12 +147,12 @@ class Spheric2Scene(Scene):
         x, y = state.x[f], state.y[f]
         moved = np.zeros(len(f), np.bool_)
         m = y < 0.0                                           # floor
-        y[m] = 0.0
+        y[m] = -y[m]
         state.uy[f[m]] = np.maximum(state.uy[f[m]], 0.0)
         moved |= m
         for face, side in ((g["tank_x0"], -1), (g["tank_x1"], 1)):   # end walls
             m = (x - face) * side > 0
-            x[m] = face
+            x[m] = 2.0 * face - x[m]
             ux = state.ux[f[m]]
             state.ux[f[m]] = np.minimum(ux, 0.0) if side > 0 else np.maximum(ux, 0.0)
             moved |= m
@@ -161,7 +163,9 @@ class Spheric2Scene(Scene):
             k = np.argmin(d, axis=0)
             idx = f[m]
             xm, ym = x[m], y[m]
-            xm[k == 0], xm[k == 1], ym[k == 2] = bx0, bx1, bt
+            xm[k == 0] = 2.0 * bx0 - xm[k == 0]
+            xm[k == 1] = 2.0 * bx1 - xm[k == 1]
+            ym[k == 2] = 2.0 * bt - ym[k == 2]
             x[m], y[m] = xm, ym
             state.ux[idx[k == 0]] = np.minimum(state.ux[idx[k == 0]], 0.0)
             state.ux[idx[k == 1]] = np.maximum(state.ux[idx[k == 1]], 0.0)
