@@ -13,6 +13,7 @@ import os
 import pickle
 import warnings
 
+from .errors import SimulationError
 from .linear_solvers import SolverSettings
 from .schemes import SCHEMES, SchemeConfig
 
@@ -41,8 +42,14 @@ def run_one(scene, scheme, resolution, t_end, out, rtol=1e-8, preconditioner="ja
                             record_history=False)
     run_dir = os.path.join(out, scheme)
     # pickle first, then write (a failing figure must not lose an hour of computing)
-    result = run(scene, SchemeConfig(name=scheme, solver=solver), resolution=resolution,
-                 t_end=t_end, progress=progress)
+    try:
+        result = run(scene, SchemeConfig(name=scheme, solver=solver), resolution=resolution,
+                     t_end=t_end, progress=progress)
+    except SimulationError as exc:
+        # keep the failed run up to its failure (summary status "failed"), compare the rest
+        result = exc.result
+        warnings.warn(f"{scheme} failed: {exc}; its results stop at t = "
+                      f"{result.state.t:.4g} s", RuntimeWarning, stacklevel=2)
     os.makedirs(run_dir, exist_ok=True)
     with open(os.path.join(run_dir, "result.pkl"), "wb") as fh:
         pickle.dump(result, fh)

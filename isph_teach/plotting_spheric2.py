@@ -135,11 +135,13 @@ def _save(fig, path, files):
 
 
 def series_csv(results, name, path, exp=None):
-    """Probe ``name`` of every result on a 1 kHz grid, with the experiment, as CSV."""
-    t_end = min(r.probes["t"][-1] for r in results)
+    """Probe ``name`` of every result on a 1 kHz grid, with the experiment, as CSV (empty
+    after a run's end)."""
+    t_end = max(r.probes["t"][-1] for r in results)
     cols = {}
     for r in results:
         grid, v = resample(r.probes["t"], r.probes[name], 0.0, t_end, RATE)
+        v[grid > r.probes["t"][-1] + 1e-9] = np.nan
         cols[r.scheme.name] = v
     if exp is not None:
         cols["experiment"] = np.interp(grid, exp[0], exp[1][name])
@@ -147,7 +149,8 @@ def series_csv(results, name, path, exp=None):
         w = csv.writer(fh)
         w.writerow(["t_s"] + [f"{k}_{name}" for k in cols])
         for i, t in enumerate(grid):
-            w.writerow([f"{t:.4f}"] + [f"{cols[k][i]:.6g}" for k in cols])
+            w.writerow([f"{t:.4f}"] + ["" if np.isnan(cols[k][i]) else f"{cols[k][i]:.6g}"
+                                       for k in cols])
 
 
 def fields_csv(results, times, path):

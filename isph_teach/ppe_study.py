@@ -123,10 +123,10 @@ def summarise(rows):
 
 def write_ppe_study(results, out, rtol=1e-8, times=None):
     """Run :func:`iteration_study` on the snapshots of every result (default: those nearest
-    t = 0.5, 1.0, ... s); write ppe_study.csv (one row per solve) and ppe_study.json."""
+    t = 1, 2, ... s); write ppe_study.csv (one row per solve) and ppe_study.json."""
     if times is None:
         t_end = min(r.probes["t"][-1] for r in results)
-        times = list(np.arange(0.5, t_end + 1e-9, 0.5)) or [t_end]
+        times = list(np.arange(1.0, t_end + 1e-9, 1.0)) or [t_end]
     rows = []
     for r in results:
         rows += iteration_study(r, times=times, rtol=rtol)

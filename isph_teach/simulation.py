@@ -207,6 +207,7 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
                       "steps; the result holds what was computed so far", stacklevel=2)
     except SimulationError as exc:
         result.failure = str(exc)
+        exc.result = result      # what was computed up to the failure, for the caller
         result.wall_seconds = time.perf_counter() - t0
         if out_dir is not None:
             from .output import write_run
