@@ -1,7 +1,7 @@
 """Running one scene under several schemes and comparing them (``isph-teach compare``).
 
 ``compare(scene, schemes, resolution, t_end, out)`` runs each scheme (or reloads a previous
-run with ``reuse=True``), writes each run's directory ``out/<scheme>/`` (summary.json,
+run with ``reuse=True``, which rewrites the run's directory from its pickle), writes each run's directory ``out/<scheme>/`` (summary.json,
 probes.csv, history.csv, snapshots, figures, and ``result.pkl``, the whole Result, so that
 figures can be redrawn without rerunning) and then the side-by-side figures and CSV tables
 of :mod:`isph_teach.plotting_spheric2` in ``out/``.
@@ -83,6 +83,8 @@ def compare(scene, schemes, resolution, t_end, out, field_times=DEFAULT_FIELD_TI
             if abs(r.scene.resolution - resolution) > 1e-9:
                 raise ValueError(f"saved {name} run has resolution {r.scene.resolution:g}, "
                                  f"not {resolution:g}")
+            from .output import write_run
+            write_run(r, os.path.join(out, name))   # summary/figures with the current code
         else:
             r = run_one(scene, name, resolution, t_end, out, rtol=rtol,
                         preconditioner=preconditioner, method=method, progress=progress)

@@ -109,6 +109,11 @@ class Result:
         }
         if self.failure:
             out["error"] = self.failure
+            # the scene's numbers over what was computed before the failure, if they exist
+            try:
+                out.update(self.scene.metrics(self))
+            except Exception:  # noqa: BLE001 - a failed state may not support them
+                pass
         else:
             out.update(self.scene.metrics(self))
         return out

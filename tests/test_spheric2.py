@@ -219,3 +219,22 @@ def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
     others = np.setdiff1d(np.nonzero(st.is_fluid)[0], f)
     assert np.array_equal(st.x[others], before[0][others])
     assert sc.after_step(st) == 0 and sc.wall_corrections == 4
+
+
+def test_compare_keeps_a_failed_run(tmp_path, monkeypatch):
+    import isph_teach.simulation as simmod
+    from isph_teach.compare import run_one
+    from isph_teach.errors import SimulationError
+    real, calls = simmod.advance, {"n": 0}
+
+    def failing(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise SimulationError("boom", 4, 0.0)
+        return real(*a, **k)
+    monkeypatch.setattr(simmod, "advance", failing)
+    with pytest.warns(RuntimeWarning, match="isph failed: boom"):
+        r = run_one("spheric2", "isph", 8, 0.05, str(tmp_path))
+    assert r.failure and len(r.history) == 3
+    s = json.loads((tmp_path / "isph" / "summary.json").read_text())
+    assert s["status"] == "failed" and (tmp_path / "isph" / "result.pkl").exists()
