@@ -123,6 +123,11 @@ class Result:
             out["failure_t"] = self.failure_t
             out["last_good_step"] = s.step
             out["last_good_t"] = s.t
+            # the scene's numbers over what was computed before the failure, if they exist
+            try:
+                out.update(self.scene.metrics(self))
+            except Exception:  # noqa: BLE001 - a failed state may not support them
+                pass
         else:
             out.update(self.scene.metrics(self))
         return out
@@ -142,7 +147,8 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     resolution : particles per the scene's reference length (needed with a scene name).
     t_end : simulated time [s].
     timestep : TimeStepRule (default: the rule with its default constants).
-    snapshot_every : simulated seconds between snapshots (default t_end / 10).
+    snapshot_every : simulated seconds between snapshots (default: the scene's
+        ``snapshot_every`` attribute if it has one, else t_end / 10).
     out_dir : if given, summary.json, probes.csv, snapshots and parameters are written there.
     progress : show a progress bar (tqdm) when the run lasts more than two seconds.
     max_ppe_failures : raise PressureSolveFailed after this many unconverged solves.
@@ -184,7 +190,8 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     model, state = scene.build(layers)
     result = Result(scene, scheme, model, state, t_end)
     result.volume_start = interior_kernel_sum(state, model)
-    loop = TimeLoop(result, timestep, t_end, snapshot_every or t_end / 10.0,
+    snapshot_every = snapshot_every or getattr(scene, "snapshot_every", None) or t_end / 10.0
+    loop = TimeLoop(result, timestep, t_end, snapshot_every,
                     int(max_ppe_failures), checkpoint_every, max_speed_factor)
     result._record(None, None, None)
     result._sample_probes(loop.probe_set)
@@ -275,6 +282,7 @@ class TimeLoop:
             result.state = good
             result.failure = str(exc)
             result.failure_step, result.failure_t = exc.step, exc.t
+            exc.result = result      # what was computed up to the failure, for the caller
             if not result.snapshots or result.snapshots[-1]["step"] != good.step:
                 result.snapshots.append({k: np.copy(v) for k, v in good.arrays().items()})
             result.wall_seconds += time.perf_counter() - t0 - self._compile_now
@@ -301,6 +309,9 @@ class TimeLoop:
         dt = self._dt()
         step_start = time.perf_counter()
         rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds)
+        after_step = getattr(result.scene, "after_step", None)
+        if after_step is not None:     # optional scene hook (e.g. a wall-penetration safeguard)
+            after_step(state)
         if len(result.history) == 0:
             result.phase_seconds.clear()     # the compile step counts in neither
             # the first step pays numba's compilation (from cache: loading)

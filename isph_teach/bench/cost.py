@@ -113,6 +113,10 @@ def main(args):
     for case in cases:
         for scheme in args.schemes:
             for res in resolutions:
+                if scheme == "isph" and res > 32 and not args.full:
+                    # unstabilised D-G+ needs hundreds of iterations a step there: one run
+                    # took over 10 min (measured); --full includes it
+                    continue
                 for threads in thread_counts:
                     row = measure(case, scheme, res, threads)
                     rows.append(row)

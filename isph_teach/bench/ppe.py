@@ -9,8 +9,9 @@ same predicted velocity:
 * ``D-G+ +delta`` the delta-isph system (eqs. 11-12), delta = 0.02;
 * ``Brookshaw``   the brookshaw-isph system (p = 0 on detected surface particles).
 
-and solve each with {cg, bicgstab, gmres, numba} x {jacobi, ilu, none} at rtol = 1e-4 ... 1e-8,
-from a zero initial guess (a run starts from the last pressure, which flatters every
+and solve each with {cg (symmetric systems only), bicgstab, gmres, numba} x {jacobi, ilu}
+at rtol = 1e-4, 1e-6, 1e-8,
+from a zero initial guess and without the GMRES/LU fallback (a run starts from the last pressure, which flatters every
 method alike). Time = best of ``repeats`` solves; ILU's factorisation is included. CG is
 only valid for symmetric definite systems; where it fails, the row says so.
 """
@@ -26,8 +27,8 @@ CONFIGS = {
 SYSTEMS = {"D-G+": ("isph", {}), "D-G+ +delta": ("delta-isph", {}),
            "Brookshaw": ("brookshaw-isph", {})}
 METHODS = ("cg", "bicgstab", "gmres", "numba")
-PRECONDITIONERS = ("jacobi", "ilu", "none")
-RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+PRECONDITIONERS = ("jacobi", "ilu")
+RTOLS = (1e-4, 1e-6, 1e-8)
 COLUMNS = ("config", "system", "n", "nnz", "symmetric", "method", "preconditioner", "rtol",
            "iterations", "residual", "converged", "seconds")
 
@@ -54,12 +55,15 @@ def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
         sys_ = build_pressure_system(state, model, SchemeConfig(scheme, **opts), dt)
         A, b = sys_.A, sys_.b
         for method in methods:
+            if method == "cg" and not sys_.symmetric:
+                continue      # CG assumes a symmetric matrix; with wall rows it is not
             for pre in preconditioners:
                 if method == "numba" and pre == "ilu":
                     continue
                 for rtol in rtols:
                     settings = SolverSettings(method=method, preconditioner=pre, rtol=rtol,
-                                              maxiter=3000, record_history=False)
+                                              maxiter=3000, record_history=False,
+                                              fallback="none")
                     best = np.inf
                     for _ in range(repeats):
                         t0 = time.perf_counter()
