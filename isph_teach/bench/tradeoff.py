@@ -14,7 +14,7 @@ import math
 import os
 
 CASES = {
-    "taylor-green": dict(scene="taylor-green", t_end=1.0, base=50, resolutions=[25, 50, 100]),
+    "taylor-green": dict(scene="taylor-green", t_end=1.0, base=25, resolutions=[25, 50]),
     "elliptical-drop": dict(scene="elliptical-drop", t_end=0.0076, base=20,
                             resolutions=[10, 20, 40]),
     "dambreak": dict(scene="dambreak", t_end=0.16, base=16, resolutions=[8, 16, 32]),
