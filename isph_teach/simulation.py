@@ -250,8 +250,16 @@ class TimeLoop:
         umax = max(float(np.max(np.hypot(state.ux[f], state.uy[f]))), model.velocity_scale,
                    math.sqrt(float(np.max(np.abs(state.p[f]))) / model.rho))
         dt = self.timestep(model.sigma, umax, model.nu, model.g_abs)
+        # end exactly at t_end without a sliver of a last step: the pressure that removes
+        # the residual divergence scales as rho / dt, so a step of 0.05 dt ends the run
+        # with a 20x pressure error (measured: hydrostatic res 32, error 0.09 instead of
+        # 0.015 at t = 1). Less than two steps left: two equal ones.
         left = self.t_end - state.t
-        return min(dt, left) if left > 1e-3 * dt else dt
+        if left <= dt:
+            return left
+        if left < 2.0 * dt:
+            return 0.5 * left
+        return dt
 
     def go(self, out_dir, progress):
         result = self.result

@@ -82,3 +82,14 @@ def test_interrupt_keeps_what_was_computed(monkeypatch):
         r = run("hydrostatic", "isph", resolution=8, t_end=1.0)
     assert r.interrupted and len(r.history) == 3
     assert r.summary()["status"] == "interrupted"
+
+
+def test_a_run_ends_at_t_end_without_a_sliver_step():
+    # fixed dt = 0.01 to t = 0.0505: four full steps, then two equal ones (not 0.01 + 0.0005,
+    # whose pressure would carry a 20x error: p ~ rho / dt times the residual divergence)
+    r = run("hydrostatic", "delta-isph", resolution=8, t_end=0.0505,
+            timestep=TimeStepRule(dt=0.01))
+    dts = r.history_arrays()["dt"]
+    assert r.state.t == pytest.approx(0.0505, abs=1e-15)
+    assert dts.min() >= 0.5 * dts.max() - 1e-15
+    assert len(dts) == 6
