@@ -8,7 +8,10 @@ Suites write a CSV, a PNG and ``machine.json`` under ``data/bench/`` (or ``--out
 * ``ppe`` — iterations and time to a tolerance for each pressure system, solver and
   preconditioner on one particle configuration (:mod:`.ppe`);
 * ``tradeoff`` — error versus wall time across resolution, CFL and PPE tolerance, with the
-  Pareto front of each case (:mod:`.tradeoff`).
+  Pareto front of each case (:mod:`.tradeoff`);
+* ``peer`` — the dam break against PySPH 1.0b2's SISPH (OpenMP) in its own environment
+  (``--setup-peer`` makes ``.peer-venv``): wall time per simulated second and both fronts
+  against the experiments (:mod:`.peer`).
 
 Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
 """

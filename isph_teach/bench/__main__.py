@@ -3,7 +3,7 @@ import argparse
 import os
 import sys
 
-SUITES = ("stability", "cost", "ppe", "tradeoff")
+SUITES = ("stability", "cost", "ppe", "tradeoff", "peer")
 
 
 def build_parser():
@@ -18,6 +18,13 @@ def build_parser():
     p.add_argument("--full", action="store_true", help="the long version (resolution 128)")
     p.add_argument("--quick", action="store_true", help="a tiny version (checks the plumbing)")
     p.add_argument("--only", nargs="+", help="stability: only these scanned parameters")
+    p.add_argument("--setup-peer", action="store_true",
+                   help="peer: make the PySPH 1.0b2 environment (.peer-venv) if missing")
+    p.add_argument("--peer-venv", help="peer: the PySPH environment (default <repo>/.peer-venv)")
+    p.add_argument("--repeats", type=int, default=2,
+                   help="peer: timed runs of each code and setting (the fastest is kept)")
+    p.add_argument("--rtols", nargs="+", type=float,
+                   help="peer: our PPE tolerances (default 1e-8 1e-4 1e-2)")
     return p
 
 
@@ -41,6 +48,9 @@ def main(argv=None):
     if args.suite == "tradeoff":
         from . import tradeoff
         return tradeoff.main(args)
+    if args.suite == "peer":
+        from . import peer
+        return peer.main(args)
     if args.suite == "ppe":
         from . import ppe
         return ppe.main(args)

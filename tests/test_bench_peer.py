@@ -1,0 +1,70 @@
+"""The peer suite's parts that need no PySPH: fronts, errors, the choice, the clean skip."""
+import math
+
+import numpy as np
+import pytest
+
+from isph_teach.bench import peer
+from isph_teach.bench.__main__ import main as bench_main
+
+
+def test_front_series_measures_from_the_wall_with_half_a_spacing():
+    # fluid's first particle centre at x0 = 0.015 (wall face at 0), dx = 0.03, a = 1
+    T, Z = peer.front_series([0.0, 0.7], [0.985, 2.985], x_wall=0.0, dx=0.03)
+    assert Z == pytest.approx([1.0, 3.0])
+    assert T[1] == pytest.approx(0.7 * math.sqrt(2 * 9.81))
+    _, Z2 = peer.front_series([0.0], [1.985], x_wall=1.0, dx=0.03, a=0.5)
+    assert Z2[0] == pytest.approx(2.0)
+
+
+def test_front_errors_zero_on_the_reference_and_grow_with_an_offset():
+    from isph_teach.reference import load_reference
+    try:
+        _, mm = load_reference("martin-moyce-2.25in")
+    except FileNotFoundError:
+        pytest.skip("reference data not found")
+    T, Z = np.r_[0.0, mm[:, 0]], np.r_[1.0, mm[:, 1]]
+    rel, _ = peer.front_errors(T, Z)
+    assert rel == pytest.approx(0.0, abs=1e-12)
+    rel2, dz2 = peer.front_errors(T, 1.1 * Z)
+    assert rel2 == pytest.approx(0.1, rel=1e-9)
+    assert dz2 > 0
+
+
+def test_choose_takes_the_fastest_run_no_less_accurate_than_the_peer():
+    p = dict(front_vs_martin_moyce_relative_max=0.2, front_vs_mps_max_abs_dZ=0.3)
+    rows = [dict(tolerance=1e-8, wall_seconds=10, front_vs_martin_moyce_relative_max=0.1,
+                 front_vs_mps_max_abs_dZ=0.1),
+            dict(tolerance=1e-4, wall_seconds=5, front_vs_martin_moyce_relative_max=0.15,
+                 front_vs_mps_max_abs_dZ=0.2),
+            dict(tolerance=1e-2, wall_seconds=1, front_vs_martin_moyce_relative_max=0.3,
+                 front_vs_mps_max_abs_dZ=0.1)]
+    assert peer.choose(rows, p)["tolerance"] == 1e-4
+    assert peer.choose(rows[2:], p) is None
+
+
+def test_suite_skips_cleanly_without_the_peer_environment(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = bench_main(["peer", "--peer-venv", str(tmp_path / "absent"), "--out", str(out)])
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "peer suite skipped" in err and "--setup-peer" in err
+    assert not out.exists()
+    with pytest.raises(peer.PeerUnavailable, match="no PySPH environment"):
+        peer.ensure_pysph_venv(str(tmp_path / "absent"), install=False)
+
+
+def test_results_files_round_trip(tmp_path):
+    import csv
+    row = {c: "" for c in peer.COLUMNS}
+    row.update(code="isph_teach", scheme="delta-isph", tolerance=1e-4, threads=2,
+               wall_seconds=1.5, T=np.array([0.0, 0.06, 0.2]), Z=np.array([1.0, 1.01, 1.1]))
+    peer.write_csv([row], tmp_path / "p.csv", ["commit x", "command y"])
+    lines = (tmp_path / "p.csv").read_text().splitlines()
+    assert lines[:2] == ["# commit x", "# command y"]
+    got = next(csv.DictReader(lines[2:]))
+    assert got["code"] == "isph_teach" and float(got["wall_seconds"]) == 1.5
+    peer.write_fronts([row], tmp_path / "f.csv")
+    fr = list(csv.DictReader((tmp_path / "f.csv").read_text().splitlines()))
+    assert [float(r["T"]) for r in fr] == [0.0, 0.06, 0.2]     # one per 0.05 of T
+    assert 0.0 <= peer.cpu_busy(0.05) <= 1.0 or math.isnan(peer.cpu_busy(0.05))
