@@ -21,12 +21,9 @@ import os
 
 import numpy as np
 
-from . import operators as op
 from .linear_solvers import SolverSettings, solve_linear
-from .neighbours import find_pairs
-from .ppe import assemble
+from .schemes import SchemeConfig, build_pressure_system
 from .state import State
-from .walls import wall_levels
 
 SYSTEMS = (("dg", 0.0), ("dg+delta", 0.02), ("brookshaw", 0.0))
 # ILU (drop 1e-5, fill 20, linear_solvers.py) is close to an exact factorisation here: it
@@ -34,34 +31,36 @@ SYSTEMS = (("dg", 0.0), ("dg+delta", 0.02), ("brookshaw", 0.0))
 METHODS = (("bicgstab", "jacobi"), ("gmres", "jacobi"), ("bicgstab", "ilu"))
 
 
-def systems_at(snapshot, model, dt, free_surface_threshold=1.5):
-    """{system name: PressureSystem} for one snapshot (dict of arrays) advanced by dt."""
+def snapshot_state(snapshot, model):
+    """A State from a snapshot (dict of arrays; particle volumes dx^2)."""
     f = snapshot["kind"] == 0
-    st = State(snapshot["x"].copy(), snapshot["y"].copy(), snapshot["ux"].copy(),
-               snapshot["uy"].copy(), snapshot["p"].copy(), f.copy(),
-               np.full(len(f), model.dx ** 2))
-    st.x[f] += dt * st.ux[f]
-    st.y[f] += dt * st.uy[f]
-    pairs = find_pairs(st.x, st.y, model.h, model.kernel_code, model.periodic)
-    lx, ly = op.laplacian_morris(pairs, st.vol, st.ux, st.uy, None)
-    ux = np.where(f, st.ux + dt * (model.nu * lx + model.g[0]), 0.0)
-    uy = np.where(f, st.uy + dt * (model.nu * ly + model.g[1]), 0.0)
-    out = {}
-    for name, delta in SYSTEMS:
-        kind = "brookshaw" if name == "brookshaw" else "dg"
-        surface = None
-        if kind == "brookshaw":
-            surface = f & (op.position_divergence(pairs, st.vol) < free_surface_threshold)
-        level = wall_levels(pairs.start, pairs.nbr, f, delta > 0)
-        out[name] = assemble(kind, pairs, st.vol, f, level, ux, uy, model.rho, dt, model.g,
-                             delta=delta, surface=surface)
+    return State(snapshot["x"].copy(), snapshot["y"].copy(), snapshot["ux"].copy(),
+                 snapshot["uy"].copy(), snapshot["p"].copy(), f.copy(),
+                 np.full(len(f), model.dx ** 2))
+
+
+def systems_at(snapshot, model, dt, free_surface_threshold=1.5):
+    """{system name: PressureSystem} for one snapshot (dict of arrays) advanced by dt,
+    through steps 1-3 of the schemes themselves (:func:`schemes.build_pressure_system`;
+    no eq. (8) term, so the three systems share u*), and the snapshot's pressure."""
+    st = snapshot_state(snapshot, model)
+    out = {name: build_pressure_system(st, model, cfg, dt)
+           for name, cfg in _configs(free_surface_threshold).items()}
     return out, st.p
+
+
+def _configs(threshold):
+    return {"dg": SchemeConfig("isph", free_surface_threshold=threshold),
+            "dg+delta": SchemeConfig("delta-isph", delta=SYSTEMS[1][1], alpha=0.0,
+                                     free_surface_threshold=threshold),
+            "brookshaw": SchemeConfig("brookshaw-isph", free_surface_threshold=threshold)}
 
 
 def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
     """Rows (dict) of iteration counts for every system x solver x initial guess at the
     snapshots of ``result`` (all but t = 0 by default). At most ``maxiter`` iterations per
     solve (GMRES: maxiter / 50 restart cycles); an unconverged solve counts its maxiter."""
+    from .simulation import time_step
     from .timestep import TimeStepRule
     rule = TimeStepRule()
     model = result.model
@@ -70,10 +69,7 @@ def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
     if times is not None:
         snaps = [min(result.snapshots, key=lambda s: abs(float(s["t"]) - t)) for t in times]
     for snap in snaps:
-        f = snap["kind"] == 0
-        umax = max(float(np.max(np.hypot(snap["ux"][f], snap["uy"][f]))), model.velocity_scale,
-                   float(np.sqrt(np.max(np.abs(snap["p"][f])) / model.rho)))
-        dt = rule(model.sigma, umax, model.nu, model.g_abs)
+        dt = time_step(snapshot_state(snap, model), model, rule)
         systems, p_old = systems_at(snap, model, dt)
         for name, sysm in systems.items():
             for method, prec in METHODS:

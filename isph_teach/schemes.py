@@ -185,8 +185,7 @@ def build_pressure_system(state, model, scheme, dt):
     """The pressure system one step of ``scheme`` would solve from ``state`` (left
     unchanged): a :class:`~isph_teach.ppe.PressureSystem`. For studying the solvers on a
     given particle configuration (``isph-teach bench ppe``)."""
-    scheme = scheme.resolved(None) if scheme.shifting is None else scheme
-    return _predict(state.copy(), model, scheme, dt)["system"]
+    return _predict(state.copy(), model, scheme.resolved(), dt)["system"]
 
 
 def advance(state, model, scheme, dt, phases=None):

@@ -218,6 +218,15 @@ def resume(path, *, t_end=None, out_dir=None, progress=False):
     return loop.go(out_dir or run_dir, progress)
 
 
+def time_step(state, model, rule):
+    """The step ``rule`` (a TimeStepRule) gives for ``state``: U is the largest of the fluid
+    speed, the scene's velocity scale and eq. (9)'s pressure velocity sqrt(max|p| / rho)."""
+    f = state.is_fluid
+    umax = max(float(np.max(np.hypot(state.ux[f], state.uy[f]))), model.velocity_scale,
+               math.sqrt(float(np.max(np.abs(state.p[f]))) / model.rho))
+    return rule(model.sigma, umax, model.nu, model.g_abs)
+
+
 def _check_positive(name, value):
     if not (isinstance(value, (int, float)) and not isinstance(value, bool)
             and math.isfinite(value) and value > 0):
@@ -244,12 +253,8 @@ class TimeLoop:
         self.probe_set = ProbeSet(*result.scene.probes())
 
     def _dt(self):
-        state, model = self.result.state, self.result.model
-        f = state.is_fluid
-        # eq. (9)'s pressure velocity sqrt(|p| / rho) counts as a velocity scale too
-        umax = max(float(np.max(np.hypot(state.ux[f], state.uy[f]))), model.velocity_scale,
-                   math.sqrt(float(np.max(np.abs(state.p[f]))) / model.rho))
-        dt = self.timestep(model.sigma, umax, model.nu, model.g_abs)
+        state = self.result.state
+        dt = time_step(state, self.result.model, self.timestep)
         # end exactly at t_end without a sliver of a last step: the pressure that removes
         # the residual divergence scales as rho / dt, so a step of 0.05 dt ends the run
         # with a 20x pressure error (measured: hydrostatic res 32, error 0.09 instead of
