@@ -59,7 +59,8 @@ def test_results_files_round_trip(tmp_path):
     row = {c: "" for c in peer.COLUMNS}
     row.update(code="isph_teach", scheme="delta-isph", tolerance=1e-4, threads=2,
                wall_seconds=1.5, T=np.array([0.0, 0.06, 0.2]), Z=np.array([1.0, 1.01, 1.1]))
-    peer.write_csv([row], tmp_path / "p.csv", ["commit x", "command y"])
+    from isph_teach.bench.results import write_csv
+    write_csv(tmp_path / "p.csv", peer.COLUMNS, [row], ["commit x", "command y"])
     lines = (tmp_path / "p.csv").read_text().splitlines()
     assert lines[:2] == ["# commit x", "# command y"]
     got = next(csv.DictReader(lines[2:]))

@@ -7,7 +7,6 @@ search, operators (all SPH sums, matrix assembly, velocity update, shifting) and
 pressure solve; "rest" is the remainder of the wall time (diagnostics, probes, Python).
 The growth exponent k fits seconds per step = c N^k over the resolutions of a case.
 """
-import csv
 import math
 import os
 
@@ -99,8 +98,8 @@ def plot(rows, path):
 
 
 def main(args):
-    import json
     from .machine import describe
+    from .results import header, write_csv, write_machine
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
     cases = args.cases or list(CASES)
@@ -126,20 +125,12 @@ def main(args):
                           f"{row['us_operators']:.2f}, neighbours {row['us_neighbours']:.2f})",
                           flush=True)
     k = growth_exponents(rows)
-    path = os.path.join(args.out, "cost.csv")
-    with open(path, "w", newline="") as fh:
-        fh.write(f"# isph_teach cost suite; commit {machine['commit']}\n")
-        fh.write(f"# command: python -m isph_teach.bench {' '.join(args.argv)}\n")
-        fh.write(f"# machine: {machine['cpu']}, {machine['cores']} cores; numba "
-                 f"{machine['numba']}; the first step of each run (compilation) excluded\n")
-        for (case, scheme, threads), v in k.items():
-            fh.write(f"# growth: {case} {scheme} {threads} thread(s): time per step ~ N^{v:.3f}\n")
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([f"{r[c]:.6g}" if isinstance(r[c], float) else r[c] for c in COLUMNS])
+    lines = header("cost suite", machine, args.argv,
+                   f"numba {machine['numba']}; the first step of each run (compilation) excluded")
+    lines += [f"growth: {case} {scheme} {threads} thread(s): time per step ~ N^{v:.3f}"
+              for (case, scheme, threads), v in k.items()]
+    path = write_csv(os.path.join(args.out, "cost.csv"), COLUMNS, rows, lines)
     plot(rows, os.path.join(args.out, "cost.png"))
-    with open(os.path.join(args.out, "machine.json"), "w") as fh:
-        json.dump(machine, fh, indent=1)
+    write_machine(args.out, machine)
     print(f"wrote {path} and cost.png")
     return 0

@@ -270,20 +270,6 @@ def run_peer(python, venv, work, t_end=T_END, repeats=1):
 
 
 # ---- outputs ----------------------------------------------------------------------------
-def _fmt(v):
-    return f"{v:.6g}" if isinstance(v, float) else v
-
-
-def write_csv(rows, path, header_lines):
-    with open(path, "w", newline="") as fh:
-        for line in header_lines:
-            fh.write(f"# {line}\n")
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([_fmt(r.get(c, "")) for c in COLUMNS])
-
-
 def write_fronts(rows, path):
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -327,6 +313,7 @@ def plot(rows, path):
 
 def main(args):
     from .machine import describe
+    from .results import fmt, header, write_csv
     venv = args.peer_venv or DEFAULT_VENV
     try:
         python = ensure_pysph_venv(venv, install=args.setup_peer)
@@ -357,11 +344,10 @@ def main(args):
     ratio = peer["seconds_per_simulated_second"] / best["seconds_per_simulated_second"]
     loop_ratio = (peer["loop_seconds_per_simulated_second"]
                   / best["loop_seconds_per_simulated_second"])
-    header = [f"isph_teach peer suite; commit {machine['commit']}",
-              f"command: python -m isph_teach.bench {' '.join(args.argv)}",
-              f"machine: {machine['cpu']}, {machine['cores']} cores; load before {load:.2f}; "
-              f"each timing the fastest of {args.repeats} after waiting up to {WAIT:g} s for "
-              f"idle cores (busy_before: fraction of the cores busy just before)",
+    lines = header("peer suite", machine, args.argv,
+                   f"load before {load:.2f}; each timing the fastest of {args.repeats} after "
+                   f"waiting up to {WAIT:g} s for idle cores (busy_before: fraction of the "
+                   f"cores busy just before)") + [
               f"pysph: {' '.join(PYSPH_CMD + PYSPH_OUTPUT)} --tf {t_end}; fixed dt "
               f"{info['t'][-1] / max(info['count']):.3g} s; fluid x0 {info['x0']:.4g} y0 "
               f"{info['y0']:.4g}; particle centres span {info['width']:.4g} x "
@@ -375,11 +361,11 @@ def main(args):
               f"time-loop time (> 1: ours faster)"
               + ("" if matched else "; NO tolerance of ours matched PySPH's front errors, "
                  "this is the most accurate of ours")]
-    write_csv(rows, os.path.join(args.out, "peer.csv"), header)
+    write_csv(os.path.join(args.out, "peer.csv"), COLUMNS, rows, lines)
     write_fronts(rows, os.path.join(args.out, "peer_front.csv"))
     plot(rows, os.path.join(args.out, "peer.png"))
-    for line in header[3:]:
+    for line in lines[3:]:
         print(line)
     for r in rows:
-        print("  " + ", ".join(f"{c}={_fmt(r.get(c, ''))}" for c in COLUMNS))
+        print("  " + ", ".join(f"{c}={fmt(r.get(c, ''))}" for c in COLUMNS))
     return 0

@@ -15,7 +15,6 @@ from a zero initial guess and without the GMRES/LU fallback (a run starts from t
 method alike). Time = best of ``repeats`` solves; ILU's factorisation is included. CG is
 only valid for symmetric definite systems; where it fails, the row says so.
 """
-import csv
 import os
 import time
 
@@ -108,8 +107,8 @@ def plot(rows, path):
 
 
 def main(args):
-    import json
     from .machine import describe
+    from .results import header, write_csv, write_machine
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
     rows = []
@@ -118,19 +117,11 @@ def main(args):
         kw = dict(rtols=(1e-4, 1e-8), methods=("bicgstab", "numba"),
                   preconditioners=("jacobi",), repeats=1) if args.quick else {}
         rows += measure(config, **kw)
-    path = os.path.join(args.out, "ppe.csv")
-    with open(path, "w", newline="") as fh:
-        fh.write(f"# isph_teach ppe suite; commit {machine['commit']}\n")
-        fh.write(f"# command: python -m isph_teach.bench {' '.join(args.argv)}\n")
-        fh.write(f"# machine: {machine['cpu']}, {machine['cores']} cores; zero initial guess; "
-                 f"best of 2 solves\n")
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([f"{r[c]:.6g}" if isinstance(r[c], float) else r[c] for c in COLUMNS])
+    path = write_csv(os.path.join(args.out, "ppe.csv"), COLUMNS, rows,
+                     header("ppe suite", machine, args.argv,
+                            "zero initial guess; best of 2 solves"))
     plot(rows, os.path.join(args.out, "ppe.png"))
-    with open(os.path.join(args.out, "machine.json"), "w") as fh:
-        json.dump(machine, fh, indent=1)
+    write_machine(args.out, machine)
     for name in SYSTEMS:
         q = [r for r in rows if r["system"] == name and r["rtol"] == 1e-8 and r["converged"]]
         if q:

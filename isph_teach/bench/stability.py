@@ -92,22 +92,6 @@ COLUMNS = ("case", "scheme", "parameter", "value", "resolution", "t_end", "bound
            "pressure_noise", "volume_change", "wall_seconds")
 
 
-def write_csv(rows, path, header_lines=()):
-    with open(path, "w", newline="") as fh:
-        for line in header_lines:
-            fh.write(f"# {line}\n")
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([_fmt(r.get(k, "")) for k in COLUMNS])
-
-
-def _fmt(v):
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v).replace("\n", " ")
-
-
 def read_csv(path):
     with open(path) as fh:
         lines = [ln for ln in fh if not ln.startswith("#")]
@@ -189,9 +173,10 @@ def _zero_position(param):
 def main(args):
     import matplotlib
     matplotlib.use("Agg")
-    from .machine import describe
-    from .sweep import sweep
     import json
+    from .machine import describe
+    from .results import header, write_csv, write_machine
+    from .sweep import sweep
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
     pts = points(cases=args.cases, schemes=args.schemes, full=args.full)
@@ -211,16 +196,13 @@ def main(args):
         with open(partial, "a") as fh:      # rows so far, should the scan be stopped
             fh.write(json.dumps(classify(dict(row)), default=str) + "\n")
     rows = [classify(r) for r in sweep(pts, max_workers=args.workers, progress=progress)]
-    header = [f"isph_teach stability scan; commit {machine['commit']}",
-              f"command: python -m isph_teach.bench {' '.join(args.argv)}",
-              f"machine: {machine['cpu']}, {machine['cores']} cores"]
-    write_csv(rows, os.path.join(args.out, "stability.csv"), header)
+    write_csv(os.path.join(args.out, "stability.csv"), COLUMNS, rows,
+              header("stability scan", machine, args.argv))
     plot(rows, os.path.join(args.out, "stability.png"))
     lim = limits(rows)
     with open(os.path.join(args.out, "stability_limits.json"), "w") as fh:
         json.dump({"machine": machine, "limits": lim}, fh, indent=1)
-    with open(os.path.join(args.out, "machine.json"), "w") as fh:
-        json.dump(machine, fh, indent=1)
+    write_machine(args.out, machine)
     for e in lim:
         print(f"{e['case']:<13} {e['scheme']:<15} largest bounded CFL "
               f"{e.get('max_bounded_cfl')}, delta {e.get('max_bounded_delta', '-')}")

@@ -9,7 +9,6 @@ Errors: taylor-green ``decay_error`` (t = 1); elliptical-drop ``semi_axis_error`
 for T <= 2.8 (default geometry; note that accurate solvers run ~15 % ahead of that
 experiment, so this error has a floor well above zero).
 """
-import csv
 import math
 import os
 
@@ -105,8 +104,8 @@ def plot(rows, path):
 
 
 def main(args):
-    import json
     from .machine import describe
+    from .results import header, write_csv, write_machine
     from .sweep import sweep
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
@@ -120,20 +119,11 @@ def main(args):
     for r in rows:
         r["error"] = error_of(r)
         r.setdefault("wall_seconds", math.nan)
-    path = os.path.join(args.out, "tradeoff.csv")
-    with open(path, "w", newline="") as fh:
-        fh.write(f"# isph_teach tradeoff suite; commit {machine['commit']}\n")
-        fh.write(f"# command: python -m isph_teach.bench {' '.join(args.argv)}\n")
-        fh.write(f"# machine: {machine['cpu']}, {machine['cores']} cores; workers "
-                 f"{args.workers}, one thread each\n")
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([f"{r.get(c):.6g}" if isinstance(r.get(c), float) else r.get(c, "")
-                        for c in COLUMNS])
+    path = write_csv(os.path.join(args.out, "tradeoff.csv"), COLUMNS, rows,
+                     header("tradeoff suite", machine, args.argv,
+                            f"workers {args.workers}, one thread each"))
     plot(rows, os.path.join(args.out, "tradeoff.png"))
-    with open(os.path.join(args.out, "machine.json"), "w") as fh:
-        json.dump(machine, fh, indent=1)
+    write_machine(args.out, machine)
     for case in dict.fromkeys(r["case"] for r in rows):
         front = pareto([r for r in rows if r["case"] == case])
         print(f"{case}: Pareto front " + "; ".join(
