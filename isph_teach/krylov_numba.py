@@ -41,15 +41,19 @@ def _dot(a, b):
 
 
 @njit(**JIT_FLAGS)
+def _residual(indptr, indices, data, s, b, x, work):
+    """r = b - (A + s 1 1^T / n) x (``work`` is scratch)."""
+    _matvec(indptr, indices, data, s, x, work)
+    return b - work
+
+
+@njit(**JIT_FLAGS)
 def pcg(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
     """Jacobi-preconditioned CG; x is updated in place. Returns (iterations, status):
     status 0 converged, 1 maxiter reached, 2 breakdown (p.Ap <= 0: not SPD)."""
     n = len(b)
-    r = np.empty(n)
     ap = np.empty(n)
-    _matvec(indptr, indices, data, s, x, ap)
-    for i in range(n):
-        r[i] = b[i] - ap[i]
+    r = _residual(indptr, indices, data, s, b, x, ap)
     bnorm = np.sqrt(_dot(b, b))
     z = inv_diag * r
     p = z.copy()
@@ -84,13 +88,10 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
     """Right-Jacobi-preconditioned BiCGSTAB; x is updated in place. Returns (iterations,
     status): 0 converged, 1 maxiter reached, 2 breakdown (rho or omega vanished)."""
     n = len(b)
-    r = np.empty(n)
     v = np.zeros(n)
     p = np.zeros(n)
     t = np.empty(n)
-    _matvec(indptr, indices, data, s, x, t)
-    for i in range(n):
-        r[i] = b[i] - t[i]
+    r = _residual(indptr, indices, data, s, b, x, t)
     bnorm = np.sqrt(_dot(b, b))
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
         return 0, 0

@@ -23,11 +23,6 @@ SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                      "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
-def _single_thread():
-    import numba
-    numba.set_num_threads(1)
-
-
 def run_point(point):
     """Run one point; never raises: a failure is a row with ``status`` = "failed".
 
@@ -77,8 +72,7 @@ def sweep(points, executor=None, max_workers=None, progress=None):
     if own:
         os.environ.update(SINGLE_THREAD_ENV)     # inherited by the spawned workers
         executor = cf.ProcessPoolExecutor(max_workers=max_workers,
-                                          mp_context=multiprocessing.get_context("spawn"),
-                                          initializer=_single_thread)
+                                          mp_context=multiprocessing.get_context("spawn"))
     try:
         futures = {executor.submit(run_point, p): i for i, p in enumerate(points)}
         rows = [None] * len(points)
