@@ -16,6 +16,12 @@ import os as _os
 # isph_teach is imported before numpy, as in the CLI; numba's own threads are separate).
 for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
+# numba's parallel loops (neighbour search, matrix assembly) run on OpenMP threads, which by
+# default spin after each loop and then slow the serial work in between: measured on the
+# 2-core machine of data/bench, dambreak H/dx = 64, 27.7 us per particle-step with 2
+# spinning threads, 23.0 with OMP_WAIT_POLICY=passive, 22.5 with one thread. So the
+# threads sleep between loops unless the user said otherwise.
+_os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 from .linear_solvers import SolverSettings, solve_linear
 from .scenes import SCENES, make_scene

@@ -1,159 +1,221 @@
 r"""Direct numba assembly of the D-G+ pressure system (fast path of :mod:`isph_teach.ppe`).
 
-Row i of :math:`D^-\{M_f G^+\}` is the double sum over k in N(i) + {i} and l in N(k) + {k}
-of :math:`G^-(i,k)\, m_k\, G^+(k,l)` (components summed), where the operator-matrix entries
-are those of :mod:`isph_teach.matrices`; the delta term adds :math:`\delta L(i,k)` and
-:math:`-\delta\, G^+(i,k)\, R_k\, G^-(k,l)` (R_k: renormalisation or identity). The row is
-accumulated in a dense scratch array, two passes (count, fill), no sparse products. Rows
-that are not solved (``fixed``) become identity rows and their columns are dropped; wall
-rows come from :func:`isph_teach.walls.wall_pressure_rows` and are merged in.
-The result equals the product form of :func:`isph_teach.ppe.assemble` to rounding
-(tested).
+Row i of the matrix is a two-hop sum over k in N(i) + {i} and l in N(k) + {k}. With the
+operator-matrix entries of :mod:`isph_teach.matrices` (per pair :math:`\mathbf w_{ij} =
+\omega_j \nabla W_{ij}`, diagonal :math:`\mathbf C_i = \sum_j \mathbf w_{ij}`), the three
+terms are
+
+* :math:`D^-\{M_f G^+\}`: :math:`G^-(i,k)\, m_k\, G^+(k,l)` (m_k = 1 for fluid, the mask
+  of METHOD-NOTES §6);
+* the delta term, :math:`-\delta\, G^+(i,k)\, R_k\, G^-(k,l)` (R_k: renormalisation or
+  identity) and :math:`+\delta L(i,k)` (Brookshaw L: :math:`-2\omega_k F_{ik}` off the
+  diagonal).
+
+Off the diagonal in l, :math:`G^+(k,l) = G^-(k,l) = \mathbf w_{kl}`, so the first two terms
+share one inner loop: ``acc[l] += (a1 - delta R_k^T a2) . w_kl`` with a1 = m_k G^-(i,k),
+a2 = G^+(i,k); at l = k, :math:`G^\pm(k,k) = \pm\mathbf C_k` gives
+``acc[k] += (a1 + delta R_k^T a2) . C_k``. One inner loop per (i, k) instead of two.
+
+Rows are computed in parallel (``prange`` over blocks of rows, each block with its own
+dense scratch row), in two passes: the first counts the distinct columns of every row,
+the second fills them; each row is computed by one thread in a fixed order, so the result
+does not depend on the number of threads. Rows that are not solved (``fixed``) become
+identity rows and their columns are dropped; wall rows come from
+:func:`isph_teach.walls.wall_pressure_rows` and are merged in. The result equals the
+product form of :func:`isph_teach.ppe.assemble` to rounding (tested).
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .jit import JIT_FLAGS
+from .jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _hop(i, k, gmx, gmy, gpx, gpy, lap, start, nbr, wx, wy, cx, cy, corrected, delta,
+         renorm, fill, acc, mark, cols, m):
+    """The contributions through particle k (k = i included) to row i."""
+    use1 = corrected[k]
+    if not use1 and delta == 0.0:
+        return m
+    a1x = gmx if use1 else 0.0
+    a1y = gmy if use1 else 0.0
+    # R_k^T G+(i,k)
+    a2x = renorm[k, 0] * gpx + renorm[k, 2] * gpy
+    a2y = renorm[k, 1] * gpx + renorm[k, 3] * gpy
+    offx = a1x - delta * a2x
+    offy = a1y - delta * a2y
+    # branch-free column bookkeeping: l is always written at cols[m], and m advances only
+    # on the first visit of l in row i (acc is all zero between rows, see _rows_pass)
+    for b in range(start[k], start[k + 1]):
+        l = nbr[b]
+        if mark[l] != i:
+            cols[m] = l
+            m += 1
+            mark[l] = i
+        if fill:
+            acc[l] += offx * wx[b] + offy * wy[b]
+    if mark[k] != i:
+        cols[m] = k
+        m += 1
+        mark[k] = i
+    if fill:
+        acc[k] += (a1x + delta * a2x) * cx[k] + (a1y + delta * a2y) * cy[k] + delta * lap
+    return m
 
 
 @njit(**JIT_FLAGS)
-def _row(i, start, nbr, rx, ry, f, vol, cx, cy, corrected, delta, renorm, acc, mark, cols,
-         ncols):
-    # term 1: D-{ m G+ }
-    for a in range(start[i], start[i + 1] + 1):
-        if a < start[i + 1]:
-            k = nbr[a]
-            c = vol[k] * f[a]
-            gmx = c * rx[a]
-            gmy = c * ry[a]
-            gpx = gmx
-            gpy = gmy
-        else:
-            k = i
-            gmx = -cx[i]
-            gmy = -cy[i]
-            gpx = cx[i]
-            gpy = cy[i]
-        if corrected[k]:
-            for b in range(start[k], start[k + 1] + 1):
-                if b < start[k + 1]:
-                    l = nbr[b]
-                    cc = vol[l] * f[b]
-                    bx = cc * rx[b]
-                    by = cc * ry[b]
-                else:
-                    l = k
-                    bx = cx[k]
-                    by = cy[k]
-                if mark[l] != i:
-                    mark[l] = i
-                    acc[l] = 0.0
-                    cols[ncols] = l
-                    ncols += 1
-                acc[l] += gmx * bx + gmy * by
-        if delta > 0.0:
-            # term 3: + delta L(i,k)
-            if k != i:
-                lv = -2.0 * vol[k] * f[a]
+def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc, mark,
+         cols):
+    """Accumulate row i in ``acc`` (dense scratch, all zero on entry); return the number
+    of distinct columns (listed in ``cols``). With ``fill`` False only the pattern is
+    built. The caller reads and re-zeroes ``acc`` at those columns."""
+    m = 0
+    lap_ii = 0.0
+    for a in range(start[i], start[i + 1]):
+        # off the diagonal G-(i,k) = G+(i,k) = w_ik; L(i,k) = -2 omega_k F_ik
+        m = _hop(i, nbr[a], wx[a], wy[a], wx[a], wy[a], -2.0 * wl[a], start, nbr, wx, wy,
+                 cx, cy, corrected, delta, renorm, fill, acc, mark, cols, m)
+        lap_ii += 2.0 * wl[a]
+    # k = i: G-(i,i) = -C_i, G+(i,i) = +C_i
+    m = _hop(i, i, -cx[i], -cy[i], cx[i], cy[i], lap_ii, start, nbr, wx, wy, cx, cy,
+             corrected, delta, renorm, fill, acc, mark, cols, m)
+    return m
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _pair_weights(start, nbr, rx, ry, f, vol):
+    """Per pair w = omega_j grad W (x, y) and omega_j F; per particle C = sum_j w."""
+    n = len(start) - 1
+    npair = len(nbr)
+    wx = np.empty(npair)
+    wy = np.empty(npair)
+    wl = np.empty(npair)
+    cx = np.zeros(n)
+    cy = np.zeros(n)
+    for i in prange(n):
+        sx = 0.0
+        sy = 0.0
+        for a in range(start[i], start[i + 1]):
+            c = vol[nbr[a]] * f[a]
+            wl[a] = c
+            wx[a] = c * rx[a]
+            wy[a] = c * ry[a]
+            sx += wx[a]
+            sy += wy[a]
+        cx[i] = sx
+        cy[i] = sy
+    return wx, wy, wl, cx, cy
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _rows_pass(fill, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+               delta, renorm, wptr, wcols, wvals, slot, lengths, indices, data):
+    """Row i's length goes to ``lengths[i]``; with ``fill``, its entries to
+    ``indices/data[slot[i]:slot[i+1]]`` (as many as fit: a longer row is cut short, its
+    full length still recorded, so the caller sees the overflow)."""
+    n = len(start) - 1
+    # ``nblocks`` contiguous blocks of rows, each with its own scratch row
+    size = (n + nblocks - 1) // nblocks
+    for blk in prange(nblocks):
+        acc = np.zeros(n)
+        mark = np.full(n, -1, np.int64)
+        cols = np.empty(n, np.int64)
+        for i in range(blk * size, min((blk + 1) * size, n)):
+            p = slot[i] if fill else 0
+            cap = slot[i + 1] - p if fill else 0
+            c = 0
+            if fixed[i]:
+                if fill and cap > 0:
+                    indices[p] = i
+                    data[p] = 1.0
+                c = 1
+            elif solve_rows[i]:
+                m = _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill,
+                         acc, mark, cols)
+                for q in range(m):
+                    col = cols[q]
+                    if not fixed[col]:
+                        if fill and c < cap:
+                            indices[p + c] = col
+                            data[p + c] = -acc[col]
+                        c += 1
+                    acc[col] = 0.0
             else:
-                lv = 0.0
-                for q in range(start[i], start[i + 1]):
-                    lv += 2.0 * vol[nbr[q]] * f[q]
-            if mark[k] != i:
-                mark[k] = i
-                acc[k] = 0.0
-                cols[ncols] = k
-                ncols += 1
-            acc[k] += delta * lv
-            # term 2: - delta G+(i,k) R_k G-(k,l)
-            r11 = renorm[k, 0]
-            r12 = renorm[k, 1]
-            r21 = renorm[k, 2]
-            r22 = renorm[k, 3]
-            for b in range(start[k], start[k + 1] + 1):
-                if b < start[k + 1]:
-                    l = nbr[b]
-                    cc = vol[l] * f[b]
-                    bx = cc * rx[b]
-                    by = cc * ry[b]
-                else:
-                    l = k
-                    bx = -cx[k]
-                    by = -cy[k]
-                bbx = r11 * bx + r12 * by
-                bby = r21 * bx + r22 * by
-                if mark[l] != i:
-                    mark[l] = i
-                    acc[l] = 0.0
-                    cols[ncols] = l
-                    ncols += 1
-                acc[l] -= delta * (gpx * bbx + gpy * bby)
-    return ncols
+                for q in range(wptr[i], wptr[i + 1]):
+                    if not fixed[wcols[q]]:
+                        if fill and c < cap:
+                            indices[p + c] = wcols[q]
+                            data[p + c] = wvals[q]
+                        c += 1
+            lengths[i] = c
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _compact(slot, lengths, indptr, indices, data, out_indices, out_data):
+    n = len(lengths)
+    for i in prange(n):
+        for q in range(lengths[i]):
+            out_indices[indptr[i] + q] = indices[slot[i] + q]
+            out_data[indptr[i] + q] = data[slot[i] + q]
+
+
+@njit(**JIT_FLAGS)
+def _offsets(lengths, extra):
+    out = np.zeros(len(lengths) + 1, np.int64)
+    for i in range(len(lengths)):
+        out[i + 1] = out[i] + lengths[i] + extra
+    if out[-1] >= 2 ** 31:
+        raise ValueError("pressure system too large for 32-bit indices; lower the resolution")
+    return out
+
+
+SLACK = 8   # spare entries per row when the previous step's row lengths are the hint
 
 
 @njit(**JIT_FLAGS)
 def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, delta, renorm,
-                    wrows, wcols, wvals):
-    """CSR (indptr, indices, data) of the full D-G+ system, rows negated (see ppe.py)."""
+                    wrows, wcols, wvals, nblocks, hint):
+    """CSR (indptr, indices, data) of the full D-G+ system, rows negated (see ppe.py).
+
+    ``nblocks``: parallel work items (a few per thread; any value >= 1 gives the same
+    result). ``hint``: the row lengths of a previous, similar system (e.g. the last time
+    step), or an empty array. With a hint each row is computed once, into a slot of the
+    hinted length + SLACK, and the slots are then packed; without one (or when a row
+    outgrew its slot) the rows are computed twice, to count and to fill. Either way the
+    matrix is the same. Indices are int32, as scipy keeps them (the product is
+    memory-bound)."""
     n = len(start) - 1
-    cx = np.zeros(n)
-    cy = np.zeros(n)
-    for i in range(n):
-        for a in range(start[i], start[i + 1]):
-            c = vol[nbr[a]] * f[a]
-            cx[i] += c * rx[a]
-            cy[i] += c * ry[a]
+    wx, wy, wl, cx, cy = _pair_weights(start, nbr, rx, ry, f, vol)
     # wall rows (COO, grouped by row) -> row pointer
     wptr = np.zeros(n + 1, np.int64)
     for q in range(len(wrows)):
         wptr[wrows[q] + 1] += 1
     for i in range(n):
         wptr[i + 1] += wptr[i]
-    acc = np.zeros(n)
-    mark = np.full(n, -1, np.int64)
-    cols = np.empty(n, np.int64)
-    counts = np.zeros(n + 1, np.int64)
-    for i in range(n):
-        if fixed[i]:
-            counts[i + 1] = 1
-        elif solve_rows[i]:
-            m = _row(i, start, nbr, rx, ry, f, vol, cx, cy, corrected, delta, renorm, acc,
-                     mark, cols, 0)
-            c = 0
-            for q in range(m):
-                if not fixed[cols[q]]:
-                    c += 1
-            counts[i + 1] = c
-        else:
-            c = 0
-            for q in range(wptr[i], wptr[i + 1]):
-                if not fixed[wcols[q]]:
-                    c += 1
-            counts[i + 1] = c
-    for i in range(n):
-        counts[i + 1] += counts[i]
-    nnz = counts[n]
-    indices = np.empty(nnz, np.int64)
-    data = np.empty(nnz)
-    mark[:] = -1
-    for i in range(n):
-        p = counts[i]
-        if fixed[i]:
-            indices[p] = i
-            data[p] = 1.0
-        elif solve_rows[i]:
-            m = _row(i, start, nbr, rx, ry, f, vol, cx, cy, corrected, delta, renorm, acc,
-                     mark, cols, 0)
-            for q in range(m):
-                col = cols[q]
-                if not fixed[col]:
-                    indices[p] = col
-                    data[p] = -acc[col]
-                    p += 1
-        else:
-            for q in range(wptr[i], wptr[i + 1]):
-                if not fixed[wcols[q]]:
-                    indices[p] = wcols[q]
-                    data[p] = wvals[q]
-                    p += 1
-    return counts, indices, data
+    lengths = np.zeros(n, np.int64)
+    if len(hint) == n:
+        slot = _offsets(hint, SLACK)
+        ind = np.empty(slot[n], np.int32)
+        dat = np.empty(slot[n])
+        _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows,
+                   fixed, delta, renorm, wptr, wcols, wvals, slot, lengths, ind, dat)
+        fits = True
+        for i in range(n):
+            if lengths[i] > slot[i + 1] - slot[i]:
+                fits = False
+                break
+        if fits:
+            indptr = _offsets(lengths, 0)
+            indices = np.empty(indptr[n], np.int32)
+            data = np.empty(indptr[n])
+            _compact(slot, lengths, indptr, ind, dat, indices, data)
+            return indptr.astype(np.int32), indices, data, lengths
+    _rows_pass(False, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+               delta, renorm, wptr, wcols, wvals, np.zeros(1, np.int64), lengths,
+               np.empty(0, np.int32), np.empty(0))
+    indptr = _offsets(lengths, 0)
+    indices = np.empty(indptr[n], np.int32)
+    data = np.empty(indptr[n])
+    _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+               delta, renorm, wptr, wcols, wvals, indptr, lengths, indices, data)
+    return indptr.astype(np.int32), indices, data, lengths

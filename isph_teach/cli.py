@@ -71,7 +71,7 @@ def build_parser():
     r.add_argument("--shifting-correct-velocity", choices=("on", "off"),
                    help="Taylor-correct the velocity of a shifted particle")
     r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
-    r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="jacobi")
+    r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="auto")
     r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,
                    help="relative tolerance of the pressure solve")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -1,4 +1,4 @@
-r"""Preconditioned CG and BiCGSTAB compiled with numba (Jacobi or no preconditioner).
+r"""Preconditioned CG and BiCGSTAB compiled with numba (Jacobi, two-level or none).
 
 The same algorithms as scipy's (Hestenes & Stiefel 1952; van der Vorst 1992), with the
 whole iteration in compiled code: no Python per iteration, no callback. They solve
@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from .jit import JIT_FLAGS
+from .two_level import apply as precondition
 
 
 @njit(**JIT_FLAGS)
@@ -25,6 +26,8 @@ def _matvec(indptr, indices, data, s, x, out):
         for i in range(n):
             shift += x[i]
         shift *= s / n
+    # serial on purpose: the product is memory-bound, and a parallel version measured no
+    # faster on the 2-core machine of data/bench (each call would also wake the threads)
     for i in range(n):
         acc = 0.0
         for k in range(indptr[i], indptr[i + 1]):
@@ -48,14 +51,19 @@ def _residual(indptr, indices, data, s, b, x, work):
 
 
 @njit(**JIT_FLAGS)
-def pcg(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
-    """Jacobi-preconditioned CG; x is updated in place. Returns (iterations, status):
-    status 0 converged, 1 maxiter reached, 2 breakdown (p.Ap <= 0: not SPD)."""
+def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
+    """Preconditioned CG; x is updated in place. The preconditioner is
+    :func:`isph_teach.two_level.apply` (``cinv`` of size 0: Jacobi with ``inv_diag``).
+    Returns (iterations, status): status 0 converged, 1 maxiter reached, 2 breakdown
+    (p.Ap <= 0: not SPD)."""
     n = len(b)
     ap = np.empty(n)
+    rc = np.zeros(cinv.shape[0])
+    ec = np.zeros(cinv.shape[0])
     r = _residual(indptr, indices, data, s, b, x, ap)
     bnorm = np.sqrt(_dot(b, b))
-    z = inv_diag * r
+    z = np.empty(n)
+    precondition(inv_diag, agg, cinv, r, z, rc, ec)
     p = z.copy()
     rz = _dot(r, z)
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
@@ -73,8 +81,7 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
         history[it - 1] = rn
         if rn <= rtol:
             return it, 0
-        for i in range(n):
-            z[i] = inv_diag[i] * r[i]
+        precondition(inv_diag, agg, cinv, r, z, rc, ec)
         rz_new = _dot(r, z)
         beta = rz_new / rz
         rz = rz_new
@@ -84,13 +91,18 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
 
 
 @njit(**JIT_FLAGS)
-def pbicgstab(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
-    """Right-Jacobi-preconditioned BiCGSTAB; x is updated in place. Returns (iterations,
-    status): 0 converged, 1 maxiter reached, 2 breakdown (rho or omega vanished)."""
+def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
+    """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
+    place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
+    or omega vanished)."""
     n = len(b)
     v = np.zeros(n)
     p = np.zeros(n)
     t = np.empty(n)
+    phat = np.empty(n)
+    shat = np.empty(n)
+    rc = np.zeros(cinv.shape[0])
+    ec = np.zeros(cinv.shape[0])
     r = _residual(indptr, indices, data, s, b, x, t)
     bnorm = np.sqrt(_dot(b, b))
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
@@ -106,7 +118,7 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
         beta = (rho_new / rho) * (alpha / omega)
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
-        phat = inv_diag * p
+        precondition(inv_diag, agg, cinv, p, phat, rc, ec)
         _matvec(indptr, indices, data, s, phat, v)
         rv = _dot(rhat, v)
         if rv == 0.0:
@@ -120,7 +132,7 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, rtol, maxiter, history):
                 r[i] = sv[i]
             history[it - 1] = sn
             return it, 0
-        shat = inv_diag * sv
+        precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
         _matvec(indptr, indices, data, s, shat, t)
         tt = _dot(t, t)
         if tt == 0.0:

@@ -6,14 +6,14 @@ the convergence flag and the residual history (one entry per iteration; for CG a
 BiCGSTAB the true residual of each iterate, for GMRES the preconditioned residual norm that
 scipy reports). Nothing here raises on non-convergence: the caller decides.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 METHODS = ("auto", "cg", "bicgstab", "gmres", "direct", "numba", "numba-cg", "numba-bicgstab")
-PRECONDITIONERS = ("jacobi", "ilu", "none")
+PRECONDITIONERS = ("auto", "jacobi", "two-level", "ilu", "none")
 
 
 @dataclass
@@ -32,13 +32,21 @@ class SolveInfo:
 class SolverSettings:
     """How the pressure system is solved.
 
-    method: ``auto`` (CG for a symmetric system, BiCGSTAB otherwise), ``cg``, ``bicgstab``,
-    ``gmres`` (scipy), ``direct`` (sparse LU; for small systems), or ``numba`` (CG or
-    BiCGSTAB as ``auto`` would pick), ``numba-cg``, ``numba-bicgstab`` (the same iterations
-    compiled, :mod:`isph_teach.krylov_numba`; Jacobi or no preconditioner; their history is
-    the recurrence residual; no fallback). rtol: relative tolerance on
-    ``||b - A p|| / ||b||``. record_history: keep the residual of every iteration (costs one
-    extra matrix-vector product per iteration for CG/BiCGSTAB). fallback: ``gmres`` (default)
+    method: ``auto`` (CG for a symmetric system, BiCGSTAB otherwise: the compiled ones of
+    :mod:`isph_teach.krylov_numba` with the Jacobi or no preconditioner, scipy's with ILU),
+    ``cg``, ``bicgstab``, ``gmres`` (scipy), ``direct`` (sparse LU; for small systems), or
+    ``numba`` (the compiled CG or BiCGSTAB, as ``auto`` would pick), ``numba-cg``,
+    ``numba-bicgstab``. The compiled ones run the whole iteration in numba (no Python per
+    iteration); their history is the recurrence residual (free), scipy's the true residual
+    of each iterate (one more product per iteration).
+    preconditioner: ``jacobi``, ``two-level`` (Jacobi plus a coarse correction on cells of
+    8 x 8 spacings, :mod:`isph_teach.two_level`), ``ilu`` (scipy methods only), ``none``,
+    or ``auto``: what the time loop measured to pay (:func:`isph_teach.schemes.advance`
+    picks two-level for delta-isph and brookshaw-isph in a scene with walls, Jacobi
+    otherwise; a bare :func:`solve_linear` call takes two-level when it is given the
+    aggregates, Jacobi when not).
+    rtol: relative tolerance on ``||b - A p|| / ||b||``. record_history: keep the residual
+    of every iteration. fallback: ``gmres`` (default)
     retries a BiCGSTAB solve that did not converge with GMRES(50) from the same initial guess
     and the same iteration budget, then, if that fails too, with a sparse LU (BiCGSTAB can
     break down and diverge on the hard systems of an impact: measured on spheric2 at
@@ -50,7 +58,7 @@ class SolverSettings:
     """
 
     method: str = "auto"
-    preconditioner: str = "jacobi"
+    preconditioner: str = "auto"
     rtol: float = 1e-8
     maxiter: int = 2000
     record_history: bool = True
@@ -66,8 +74,8 @@ class SolverSettings:
                 f"unknown preconditioner {self.preconditioner!r}; choose one of {PRECONDITIONERS}"
             )
         if self.method.startswith("numba") and self.preconditioner == "ilu":
-            raise ValueError(f"solver {self.method} supports the jacobi or no preconditioner, "
-                             f"not ilu; use method cg/bicgstab for ilu")
+            raise ValueError(f"solver {self.method} supports the jacobi, two-level or no "
+                             f"preconditioner, not ilu; use method cg/bicgstab for ilu")
         if not (0.0 < self.rtol < 1.0):
             raise ValueError(f"solver rtol must be in (0, 1), got {self.rtol!r}; try 1e-8")
         if int(self.maxiter) < 1:
@@ -95,9 +103,22 @@ class _GaugedOperator(spla.LinearOperator):
         return self.csr.tocsc()
 
 
-def _preconditioner(A, kind):
+def _two_level(A, aggregates):
+    from .two_level import TwoLevel
+    if aggregates is None:
+        raise ValueError("the two-level preconditioner needs the particle aggregates "
+                         "(solve_linear(..., aggregates=(agg, n_coarse))); "
+                         "use preconditioner='jacobi' for a bare matrix")
+    csr, s = (A.csr, A.s) if isinstance(A, _GaugedOperator) else (A, 0.0)
+    return TwoLevel(sp.csr_matrix(csr), aggregates[0], aggregates[1], s)
+
+
+def _preconditioner(A, kind, aggregates=None):
     if kind == "none":
         return None
+    if kind == "two-level":
+        return spla.LinearOperator(A.shape, matvec=_two_level(A, aggregates),
+                                   dtype=np.float64)
     if kind == "jacobi":
         d = A.diagonal()
         inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
@@ -106,8 +127,12 @@ def _preconditioner(A, kind):
     return spla.LinearOperator(A.shape, matvec=ilu.solve, dtype=np.float64)
 
 
-def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean_gauge=False):
+def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean_gauge=False,
+                 aggregates=None):
     """Solve ``A x = b``; return ``(x, SolveInfo)``.
+
+    ``aggregates``: ``(agg, n_coarse)`` of :func:`isph_teach.two_level.cell_aggregates`,
+    needed by the two-level preconditioner.
 
     ``symmetric=True`` lets ``method='auto'`` pick CG (the caller vouches that A is
     symmetric positive definite on the solved rows).
@@ -119,6 +144,9 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
     The residual reported is that of this gauged system.
     """
     A = sp.csr_matrix(A)
+    if settings.preconditioner == "auto":
+        settings = replace(settings, preconditioner="two-level" if aggregates is not None
+                           else "jacobi")
     if mean_gauge:
         b = b - b.mean()
         s = float(A.diagonal().mean())
@@ -137,8 +165,8 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
     bnorm = float(np.linalg.norm(b))
     method = settings.method
     if method in ("auto", "numba"):
-        prefix = "numba-" if method == "numba" else ""
-        method = prefix + ("cg" if symmetric else "bicgstab")
+        compiled = method == "numba" or settings.preconditioner != "ilu"
+        method = ("numba-" if compiled else "") + ("cg" if symmetric else "bicgstab")
     if bnorm == 0.0:
         return np.zeros_like(b), SolveInfo(method, settings.preconditioner, 0, 0.0, True, [0.0])
     if method == "direct":
@@ -147,29 +175,30 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
         ok = bool(np.isfinite(res) and res <= max(settings.rtol, 1e-10))
         return x, SolveInfo("direct", "none", 1, res, ok, [res])
     if method.startswith("numba"):
-        return _solve_numba(A, b, x0, settings, method, bnorm)
-    x, info = _krylov(A, b, x0, settings, method, bnorm)
-    if not info.converged and method == "bicgstab" and settings.fallback == "gmres":
-        x, info = _fallback(A, b, x0, settings, bnorm, x, info)
+        x, info = _solve_numba(A, b, x0, settings, method, bnorm, aggregates)
+    else:
+        x, info = _krylov(A, b, x0, settings, method, bnorm, aggregates)
+    if not info.converged and method.endswith("bicgstab") and settings.fallback == "gmres":
+        x, info = _fallback(A, b, x0, settings, bnorm, x, info, aggregates)
     return x, info
 
 
-def _fallback(A, b, x0, settings, bnorm, x, info):
+def _fallback(A, b, x0, settings, bnorm, x, info, aggregates):
     """GMRES(50) with the same iteration budget (maxiter inner iterations), then sparse LU."""
     capped = SolverSettings(method="gmres", preconditioner=settings.preconditioner,
                             rtol=settings.rtol, maxiter=max(settings.maxiter // 50, 1),
                             record_history=settings.record_history, fallback="none")
     steps = [(x, info)]
-    x2, info2 = _krylov(A, b, x0, capped, "gmres", bnorm)
+    x2, info2 = _krylov(A, b, x0, capped, "gmres", bnorm, aggregates)
     steps.append((x2, info2))
-    label = "bicgstab+gmres"
+    label = info.method + "+gmres"
     if not info2.converged and A.shape[0] <= 200_000 and not isinstance(A, _GaugedOperator):
         x3 = spla.spsolve(A.tocsc(), b)
         r3 = float(np.linalg.norm(b - A @ x3)) / bnorm
         steps.append((x3, SolveInfo("direct", "none", 1, r3,
                                     bool(np.isfinite(r3) and r3 <= 10.0 * settings.rtol),
                                     [r3])))
-        label = "bicgstab+gmres+direct"
+        label += "+direct"
     x_best, best = min(steps, key=lambda s: s[1].residual if np.isfinite(s[1].residual)
                        else np.inf)
     its = sum(s[1].iterations for s in steps)
@@ -178,8 +207,8 @@ def _fallback(A, b, x0, settings, bnorm, x, info):
                              best.converged, hist)
 
 
-def _krylov(A, b, x0, settings, method, bnorm):
-    M = _preconditioner(A, settings.preconditioner)
+def _krylov(A, b, x0, settings, method, bnorm, aggregates=None):
+    M = _preconditioner(A, settings.preconditioner, aggregates)
     history = []
     if method == "gmres":
         def cb(pr_norm):
@@ -206,7 +235,7 @@ def _krylov(A, b, x0, settings, method, bnorm):
     return x, SolveInfo(method, settings.preconditioner, iterations, res, ok, history)
 
 
-def _solve_numba(A, b, x0, settings, method, bnorm):
+def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     from .krylov_numba import pbicgstab, pcg
     if isinstance(A, _GaugedOperator):
         csr, s = A.csr, A.s
@@ -218,7 +247,14 @@ def _solve_numba(A, b, x0, settings, method, bnorm):
     indptr = csr.indptr.astype(np.int32, copy=False)
     indices = csr.indices.astype(np.int32, copy=False)
     data = csr.data.astype(np.float64, copy=False)
-    if settings.preconditioner == "jacobi":
+    agg, cinv = np.zeros(n, np.int64), np.zeros((0, 0))
+    label = settings.preconditioner
+    if settings.preconditioner == "two-level":
+        two = _two_level(A, aggregates)
+        inv, agg, cinv = two.inv_diag, two.agg, two.cinv
+        if not two.coarse_ok:
+            label = "two-level (coarse system singular: Jacobi only)"
+    elif settings.preconditioner == "jacobi":
         d = A.diagonal()
         inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
     else:
@@ -227,8 +263,9 @@ def _solve_numba(A, b, x0, settings, method, bnorm):
     hist = np.zeros(int(settings.maxiter))
     kernel = pcg if method == "numba-cg" else pbicgstab
     iterations, status = kernel(indptr, indices, data, float(s), np.ascontiguousarray(b, float),
-                                x, inv, float(settings.rtol), int(settings.maxiter), hist)
+                                x, inv, agg, cinv, float(settings.rtol), int(settings.maxiter),
+                                hist)
     res = float(np.linalg.norm(b - A @ x)) / bnorm
     ok = bool(status == 0 and np.isfinite(res) and res <= 10.0 * settings.rtol)
     history = hist[:iterations].tolist() if settings.record_history else []
-    return x, SolveInfo(method, settings.preconditioner, int(iterations), res, ok, history)
+    return x, SolveInfo(method, label, int(iterations), res, ok, history)

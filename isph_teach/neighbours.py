@@ -53,14 +53,20 @@ def _bin_particles(x, y, x0, y0, cs, nx, ny):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def _search(x, y, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, count_only,
-            start, nbr, rx, ry):
+def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h, code,
+            count_only, start, nbr, rx, ry, w, f):
+    """Count (``count_only``) or list the neighbours of every particle, sweeping the 3 x 3
+    cells around it; ``xs, ys`` are the positions in cell order (``x[order]``), so the
+    candidates of a cell are read contiguously. The fill pass also evaluates W and
+    W'/r for each pair."""
     n = len(x)
     counts = np.zeros(n, np.int64)
     rc2 = rc * rc
     for i in prange(n):
         ci = cell[i]
         cx, cy = ci % nx, ci // nx
+        xi = x[i]
+        yi = y[i]
         k = 0 if count_only else start[i]
         m = 0
         for oy in range(-1, 2):
@@ -77,33 +83,27 @@ def _search(x, y, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, count_o
                     kx = kx % nx
                 c = kx + nx * ky
                 for s in range(cstart[c], cstart[c + 1]):
-                    j = order[s]
-                    if j == i:
-                        continue
-                    dx = x[i] - x[j]
-                    dy = y[i] - y[j]
+                    dx = xi - xs[s]
+                    dy = yi - ys[s]
                     if per_x:
                         dx -= lx * np.round(dx / lx)
                     if per_y:
                         dy -= ly * np.round(dy / ly)
-                    if dx * dx + dy * dy < rc2:
+                    r2 = dx * dx + dy * dy
+                    if r2 < rc2:
+                        j = order[s]
+                        if j == i:
+                            continue
                         if not count_only:
+                            r = np.sqrt(r2)
                             nbr[k + m] = j
                             rx[k + m] = dx
                             ry[k + m] = dy
+                            w[k + m] = kernel_w(r, h, code)
+                            f[k + m] = kernel_dwdr(r, h, code) / r
                         m += 1
         counts[i] = m
     return counts
-
-
-@njit(**PARALLEL_JIT_FLAGS)
-def _kernel_values(start, rx, ry, h, code, w, f):
-    n = len(start) - 1
-    for i in prange(n):
-        for k in range(start[i], start[i + 1]):
-            r = np.sqrt(rx[k] * rx[k] + ry[k] * ry[k])
-            w[k] = kernel_w(r, h, code)
-            f[k] = kernel_dwdr(r, h, code) / r
 
 
 def find_pairs(x, y, h, kernel_code=0, periodic=None):
@@ -144,19 +144,20 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None):
     # (it is wider than rc, which the 3 x 3 cell sweep tolerates).
     cs = rc
     cell, cstart, order = _bin_particles(x, y, x0, y0, cs, nx, ny)
+    xs, ys = x[order], y[order]
     empty_i = np.zeros(0, np.int64)
     empty_f = np.zeros(0, np.float64)
-    counts = _search(x, y, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, True,
-                     empty_i, empty_i, empty_f, empty_f)
+    counts = _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
+                     h, kernel_code, True, empty_i, empty_i, empty_f, empty_f, empty_f,
+                     empty_f)
     start = np.zeros(len(x) + 1, np.int64)
     np.cumsum(counts, out=start[1:])
     npairs = int(start[-1])
     nbr = np.empty(npairs, np.int64)
     rx = np.empty(npairs, np.float64)
     ry = np.empty(npairs, np.float64)
-    _search(x, y, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, False,
-            start, nbr, rx, ry)
     w = np.empty(npairs, np.float64)
     f = np.empty(npairs, np.float64)
-    _kernel_values(start, rx, ry, h, kernel_code, w, f)
+    _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h,
+            kernel_code, False, start, nbr, rx, ry, w, f)
     return PairList(start, nbr, rx, ry, w, f, h)

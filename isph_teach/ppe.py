@@ -23,6 +23,7 @@ gauge (zero mean) is fixed in the solve, see :func:`isph_teach.linear_solvers.so
 """
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
@@ -40,14 +41,18 @@ class PressureSystem:
     fixed: np.ndarray      # rows with p = 0
     surface: np.ndarray    # free-surface particles given p = 0 (Brookshaw only)
     divergence: np.ndarray  # D-{u*}
+    row_lengths: np.ndarray | None = None  # of the numba-assembled matrix (a hint for the next)
+    aggregates: tuple | None = None  # (agg, n_coarse) for the two-level preconditioner
 
 
 def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
-             renormalise=False, surface=None, method="direct-numba"):
+             renormalise=False, surface=None, method="direct-numba", hint=None):
     """Build the system of scheme family ``kind`` ('dg' for D-G+ schemes, 'brookshaw').
 
     ``method``: 'direct-numba' (fast, :mod:`isph_teach.assembly`) or 'products' (sparse
     products of the operator matrices; slow, kept as the readable reference).
+    ``hint``: ``row_lengths`` of the previous step's system (saves the numba assembly its
+    counting pass; the matrix does not depend on it).
     """
     n = pairs.n
     # Brookshaw: walls enter through their Neumann rows, not through the divergence
@@ -73,15 +78,18 @@ def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
     use_renorm = renormalise and delta > 0.0
     if kind == "dg" and method == "direct-numba":
         renorm = renormalisation_matrices(pairs, vol) if use_renorm else _IDENTITY(n)
-        indptr, indices, data = assemble_dg_csr(
+        hint = np.zeros(0, np.int64) if hint is None else np.asarray(hint, np.int64)
+        indptr, indices, data, lengths = assemble_dg_csr(
             pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, is_fluid,
-            solve_rows, fixed, float(delta), renorm, rows, cols, vals)
+            solve_rows, fixed, float(delta), renorm, rows, cols, vals,
+            max(min(n, 4 * numba.get_num_threads()), 1), hint)
         A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
     else:
+        lengths = None
         A = _assemble_products(kind, pairs, vol, is_fluid, solve_rows, fixed, delta,
                                use_renorm, rows, cols, vals)
     symmetric = not walls_active and not use_renorm
-    return PressureSystem(A, b, symmetric, fixed, surface & is_fluid, div)
+    return PressureSystem(A, b, symmetric, fixed, surface & is_fluid, div, lengths)
 
 
 def _IDENTITY(n):

@@ -26,6 +26,7 @@ from .linear_solvers import SolverSettings, solve_linear
 from .neighbours import find_pairs
 from .ppe import assemble
 from .shifting import shift_positions
+from .two_level import cell_aggregates
 from .walls import wall_levels
 
 SCHEMES = ("isph", "delta-isph", "brookshaw-isph")
@@ -134,11 +135,13 @@ class StepRecord:
     n_surface: int
     max_divergence: float
     residual_history: list
+    ppe_preconditioner: str = ""
 
 
-def _predict(state, model, scheme, dt):
+def _predict(state, model, scheme, dt, workspace=None):
     """Steps 1-3 of a step (they move ``state``'s fluid to r*): the predicted velocity and
-    the assembled pressure system. Returns a dict of what the rest of the step needs."""
+    the assembled pressure system. Returns a dict of what the rest of the step needs.
+    ``workspace``: see :func:`advance`."""
     f = state.is_fluid
     vol = state.vol
     un_x, un_y = state.ux.copy(), state.uy.copy()
@@ -176,9 +179,29 @@ def _predict(state, model, scheme, dt):
     kind = "brookshaw" if scheme.name == "brookshaw-isph" else "dg"
     system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
                       delta=scheme.delta, renormalise=scheme.renormalise,
-                      surface=surface if kind == "brookshaw" else None)
+                      surface=surface if kind == "brookshaw" else None,
+                      hint=None if workspace is None else workspace.get("row_lengths"))
+    if workspace is not None:
+        workspace["row_lengths"] = system.row_lengths
+    system.aggregates = cell_aggregates(state.x, state.y, ~system.fixed, model.dx)
     return dict(un_x=un_x, un_y=un_y, pairs=pairs, t_pairs=t_pairs, ux_s=ux_s, uy_s=uy_s,
                 surface=surface, level=level, kind=kind, system=system)
+
+
+def solver_settings(scheme, model):
+    """The scheme's solver settings with ``preconditioner='auto'`` made explicit:
+    two-level for delta-isph and brookshaw-isph in a scene with walls, Jacobi otherwise.
+    Measured (BiCGSTAB/CG, rtol 1e-8, mean iterations, ``python -m isph_teach.bench ppe``
+    has the systematic version): dambreak H/dx = 32 to t = 0.05 s, delta-isph 47.8 -> 23.2,
+    brookshaw-isph 101 -> 33.8, but isph 646 -> 731; hydrostatic 32: 24.8 -> 15.0 and
+    57.9 -> 23.0, isph 285 -> 299; no gain in the periodic box (taylor-green 50:
+    25 -> 35) or the free drop (33 -> 33). Plain isph's slow modes are its checkerboard,
+    not the smooth ones a coarse grid represents."""
+    s = scheme.solver
+    if s.preconditioner != "auto":
+        return s
+    two = model.has_walls and scheme.name != "isph"
+    return replace(s, preconditioner="two-level" if two else "jacobi")
 
 
 def build_pressure_system(state, model, scheme, dt):
@@ -188,26 +211,28 @@ def build_pressure_system(state, model, scheme, dt):
     return _predict(state.copy(), model, scheme.resolved(), dt)["system"]
 
 
-def advance(state, model, scheme, dt, phases=None):
+def advance(state, model, scheme, dt, phases=None, workspace=None):
     """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
 
     ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
     ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
-    sums, matrix assembly, shifting) and "ppe_solve"."""
+    sums, matrix assembly, shifting) and "ppe_solve". ``workspace``, a dict kept from step
+    to step by the caller, lets a step reuse what the last one learnt (the pressure
+    matrix's row lengths); it changes the speed, never the result."""
     clock = time.perf_counter
     t_start = clock()
     if scheme.shifting is None:
         raise ValueError("advance() needs a resolved SchemeConfig: call scheme.resolved(scene)")
     f = state.is_fluid
     vol = state.vol
-    pr = _predict(state, model, scheme, dt)
+    pr = _predict(state, model, scheme, dt, workspace)
     un_x, un_y, pairs, t_pairs = pr["un_x"], pr["un_y"], pr["pairs"], pr["t_pairs"]
     ux_s, uy_s, surface, level = pr["ux_s"], pr["uy_s"], pr["surface"], pr["level"]
     kind, system = pr["kind"], pr["system"]
     t_solve = clock()
     p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, state.p),
-                           settings=scheme.solver, symmetric=system.symmetric,
-                           mean_gauge=model.closed_box)
+                           settings=solver_settings(scheme, model), symmetric=system.symmetric,
+                           mean_gauge=model.closed_box, aggregates=system.aggregates)
     t_solved = clock()
     p[system.fixed] = 0.0
     if model.closed_box:
@@ -243,6 +268,7 @@ def advance(state, model, scheme, dt, phases=None):
     rec = StepRecord(
         step=state.step, t=state.t, dt=dt, ppe_iterations=info.iterations,
         ppe_residual=info.residual, ppe_converged=info.converged, ppe_method=info.method,
+        ppe_preconditioner=info.preconditioner,
         n_surface=int(system.surface.sum()) if kind == "brookshaw" else 0,
         max_divergence=float(np.max(np.abs(div_new[f]))) if f.any() else 0.0,
         residual_history=info.history,

@@ -102,6 +102,8 @@ class Result:
                                      / max(s.n_fluid, 1)),
             **{f"seconds_{k}": v for k, v in sorted(self.phase_seconds.items())},
             "ppe_method": self.history[-1].ppe_method if self.history else None,
+            "ppe_preconditioner": getattr(self.history[-1], "ppe_preconditioner", None)
+            if self.history else None,
             "ppe_rtol": self.scheme.solver.rtol,
             "ppe_iterations_mean": float(np.mean(iters)) if len(iters) else 0.0,
             "ppe_iterations_max": int(np.max(iters)) if len(iters) else 0,
@@ -251,6 +253,7 @@ class TimeLoop:
         self.speed_limit = max_speed_factor * max(m.velocity_scale,
                                                   math.sqrt(m.pressure_scale / m.rho))
         self.probe_set = ProbeSet(*result.scene.probes())
+        self.workspace = {}      # carried from step to step by advance() (speed only)
 
     def _dt(self):
         state = self.result.state
@@ -321,7 +324,8 @@ class TimeLoop:
         state, model = result.state, result.model
         dt = self._dt()
         step_start = time.perf_counter()
-        rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds)
+        rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds,
+                                     self.workspace)
         after_step = getattr(result.scene, "after_step", None)
         if after_step is not None:     # optional scene hook (e.g. a wall-penetration safeguard)
             after_step(state)

@@ -30,6 +30,44 @@ def test_direct_assembly_equals_operator_products(tank, delta, renormalise):
     assert abs(a - b).max() < 1e-12 * abs(b).max()
 
 
+def _identical(a, b):
+    a, b = a.tocsr(), b.tocsr()
+    a.sort_indices()
+    b.sort_indices()
+    return (np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+            and np.array_equal(a.data, b.data))
+
+
+def test_row_length_hint_changes_nothing_but_speed(tank):
+    st, pairs, level, ux, uy = tank
+    args = ("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
+    exact = assemble(*args, delta=0.02)
+    assert exact.row_lengths is not None and exact.row_lengths.sum() == exact.A.nnz
+    # a good hint (one pass + packing), a hint too short for every row (overflow ->
+    # the counting path), and a hint of the wrong size (ignored)
+    for hint in (exact.row_lengths, np.zeros(pairs.n, np.int64), np.ones(3, np.int64)):
+        other = assemble(*args, delta=0.02, hint=hint)
+        assert _identical(other.A, exact.A)
+        assert np.array_equal(other.row_lengths, exact.row_lengths)
+
+
+def test_assembly_does_not_depend_on_the_number_of_threads(tank):
+    numba = pytest.importorskip("numba")
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs two numba threads")
+    st, pairs, level, ux, uy = tank
+    args = ("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = assemble(*args, delta=0.02).A
+        numba.set_num_threads(2)
+        two = assemble(*args, delta=0.02).A
+    finally:
+        numba.set_num_threads(before)
+    assert _identical(one, two)
+
+
 def test_reported_residual_is_the_true_residual(tank):
     st, pairs, level, ux, uy = tank
     s = assemble("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81),

@@ -9,8 +9,10 @@ same predicted velocity:
 * ``D-G+ +delta`` the delta-isph system (eqs. 11-12), delta = 0.02;
 * ``Brookshaw``   the brookshaw-isph system (p = 0 on detected surface particles).
 
-and solve each with {cg (symmetric systems only), bicgstab, gmres, numba} x {jacobi, ilu}
-at rtol = 1e-4, 1e-6, 1e-8,
+and solve each with {cg (symmetric systems only), bicgstab, gmres, numba} x {jacobi,
+two-level, ilu} at rtol = 1e-4, 1e-6, 1e-8, and, when pyamg is installed, with scipy's
+BiCGSTAB preconditioned by one V-cycle of pyamg's smoothed aggregation (its set-up, which
+a time loop pays every step unless it reuses a stale hierarchy, included in the time),
 from a zero initial guess and without the GMRES/LU fallback (a run starts from the last pressure, which flatters every
 method alike). Time = best of ``repeats`` solves; ILU's factorisation is included. CG is
 only valid for symmetric definite systems; where it fails, the row says so.
@@ -26,7 +28,7 @@ CONFIGS = {
 SYSTEMS = {"D-G+": ("isph", {}), "D-G+ +delta": ("delta-isph", {}),
            "Brookshaw": ("brookshaw-isph", {})}
 METHODS = ("cg", "bicgstab", "gmres", "numba")
-PRECONDITIONERS = ("jacobi", "ilu")
+PRECONDITIONERS = ("jacobi", "two-level", "ilu")
 RTOLS = (1e-4, 1e-6, 1e-8)
 COLUMNS = ("config", "system", "n", "nnz", "symmetric", "method", "preconditioner", "rtol",
            "iterations", "residual", "converged", "seconds")
@@ -45,7 +47,7 @@ def configuration(name):
 
 
 def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
-            rtols=RTOLS):
+            rtols=RTOLS, with_pyamg=True):
     from ..linear_solvers import SolverSettings, solve_linear
     from ..schemes import SchemeConfig, build_pressure_system
     state, model, dt = configuration(config)
@@ -67,7 +69,8 @@ def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
                     for _ in range(repeats):
                         t0 = time.perf_counter()
                         _, info = solve_linear(A, b, settings=settings,
-                                               symmetric=sys_.symmetric)
+                                               symmetric=sys_.symmetric,
+                                               aggregates=sys_.aggregates)
                         best = min(best, time.perf_counter() - t0)
                     rows.append(dict(config=config, system=system_name, n=A.shape[0],
                                      nnz=A.nnz, symmetric=sys_.symmetric, method=info.method,
@@ -76,6 +79,37 @@ def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
                                      converged=info.converged, seconds=best))
                     if not info.converged:
                         break      # tighter tolerances will not converge either
+        if with_pyamg:
+            rows += _pyamg_rows(config, system_name, sys_, rtols, repeats)
+    return rows
+
+
+def _pyamg_rows(config, system_name, sys_, rtols, repeats):
+    """scipy BiCGSTAB + pyamg smoothed-aggregation V-cycle (nothing if pyamg is absent)."""
+    try:
+        import pyamg
+    except ImportError:
+        return []
+    import scipy.sparse.linalg as spla
+    A, b = sys_.A.tocsr(), sys_.b
+    bn = float(np.linalg.norm(b))
+    rows = []
+    for rtol in rtols:
+        best, its, res = np.inf, 0, np.inf
+        for _ in range(repeats):
+            count = [0]
+            t0 = time.perf_counter()
+            ml = pyamg.smoothed_aggregation_solver(A, symmetry="nonsymmetric", max_coarse=200)
+            x, flag = spla.bicgstab(A, b, rtol=rtol, atol=0.0, maxiter=3000,
+                                    M=ml.aspreconditioner(cycle="V"),
+                                    callback=lambda xk: count.__setitem__(0, count[0] + 1))
+            best = min(best, time.perf_counter() - t0)
+            its, res = count[0], float(np.linalg.norm(b - A @ x)) / bn
+        rows.append(dict(config=config, system=system_name, n=A.shape[0], nnz=A.nnz,
+                         symmetric=sys_.symmetric, method="bicgstab",
+                         preconditioner="pyamg-sa", rtol=rtol, iterations=its,
+                         residual=res, converged=bool(flag == 0 and res <= 10 * rtol),
+                         seconds=best))
     return rows
 
 
@@ -115,7 +149,8 @@ def main(args):
     configs = list(CONFIGS)
     for config in configs:
         kw = dict(rtols=(1e-4, 1e-8), methods=("bicgstab", "numba"),
-                  preconditioners=("jacobi",), repeats=1) if args.quick else {}
+                  preconditioners=("jacobi", "two-level"), repeats=1,
+                  with_pyamg=False) if args.quick else {}
         rows += measure(config, **kw)
     path = write_csv(os.path.join(args.out, "ppe.csv"), COLUMNS, rows,
                      header("ppe suite", machine, args.argv,
