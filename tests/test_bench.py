@@ -51,3 +51,23 @@ def test_stability_points_and_limits():
             for v, b in ((0.1, True), (0.5, True), (1.0, False), (2.0, False))]
     lim = stability.limits(rows)
     assert lim[0]["max_bounded_cfl"] == 0.5 and lim[0]["unbounded_cfl"] == [1.0, 2.0]
+
+
+def test_tradeoff_scores_each_spheric2_probe_and_its_pareto_front():
+    from isph_teach.bench import tradeoff
+    done = dict(case="spheric2", scheme="delta-isph", status="completed", wall_seconds=10.0,
+                H2={"rms_error": 0.05}, P3={"rms_error": 900.0})
+    slow = dict(done, wall_seconds=20.0, H2={"rms_error": 0.04}, P3={"rms_error": 1000.0})
+    failed = dict(case="spheric2", scheme="isph", status="failed", wall_seconds=5.0)
+    tg = dict(case="taylor-green", scheme="isph", status="completed", decay_error=0.1)
+    rows = tradeoff.expand([done, slow, failed, tg])
+    assert [r["case"] for r in rows] == ["spheric2 H2", "spheric2 P3"] * 3 + ["taylor-green"]
+    for r in rows:
+        r["error"] = tradeoff.error_of(r)
+    errors = [r["error"] for r in rows]
+    assert errors[:4] == [0.05, 900.0, 0.04, 1000.0] and errors[-1] == 0.1
+    assert all(e != e for e in errors[4:6])       # the failed run has no error (NaN)
+    h2 = tradeoff.pareto([r for r in rows if r["case"] == "spheric2 H2"])
+    p3 = tradeoff.pareto([r for r in rows if r["case"] == "spheric2 P3"])
+    assert [r["wall_seconds"] for r in h2] == [10.0, 20.0]   # slower but better on H2
+    assert [r["wall_seconds"] for r in p3] == [10.0]          # slower and worse on P3

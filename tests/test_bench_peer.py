@@ -69,3 +69,9 @@ def test_results_files_round_trip(tmp_path):
     fr = list(csv.DictReader((tmp_path / "f.csv").read_text().splitlines()))
     assert [float(r["T"]) for r in fr] == [0.0, 0.06, 0.2]     # one per 0.05 of T
     assert 0.0 <= peer.cpu_busy(0.05) <= 1.0 or math.isnan(peer.cpu_busy(0.05))
+
+
+def test_our_settings_add_larger_cfls_at_the_loosest_tolerance():
+    assert peer.settings([1e-8, 1e-2], [0.6, 1.0]) == [(1e-8, 0.3), (1e-2, 0.3), (1e-2, 0.6),
+                                                       (1e-2, 1.0)]
+    assert peer.settings([1e-4], []) == [(1e-4, 0.3)]

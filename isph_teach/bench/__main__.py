@@ -25,6 +25,8 @@ def build_parser():
                    help="peer: timed runs of each code and setting (the fastest is kept)")
     p.add_argument("--rtols", nargs="+", type=float,
                    help="peer: our PPE tolerances (default 1e-8 1e-4 1e-2)")
+    p.add_argument("--cfls", nargs="+", type=float,
+                   help="peer: larger CFL numbers tried at the loosest tolerance (default 0.6 1)")
     return p
 
 

@@ -37,7 +37,7 @@ WAIT = 300.0     # seconds to wait for idle cores before each timed run
 PARAMS = {"column_width": A, "tank_length": 4.0}
 PYSPH_CMD = ["dam_break_2d", "--scheme", "sisph", "--openmp"]
 PYSPH_OUTPUT = ["--pfreq", "20"]   # a file every 20 steps (its default: 100) for the front
-COLUMNS = ("code", "scheme", "tolerance", "threads", "particles", "dx", "steps",
+COLUMNS = ("code", "scheme", "tolerance", "cfl", "threads", "particles", "dx", "steps",
            "wall_seconds", "loop_seconds", "seconds_per_simulated_second",
            "loop_seconds_per_simulated_second", "ppe_iterations_mean",
            "ppe_residual_mean", "ppe_residual_max", "front_vs_martin_moyce_relative_max",
@@ -164,6 +164,14 @@ def front_errors(T, Z, t_max=2.8):
     return big(mm["relative"]), big(mps["difference"])
 
 
+def settings(rtols, cfls, default_cfl=0.3):
+    """Our (rtol, cfl) points: every tolerance at the default CFL, then the larger CFLs at
+    the loosest tolerance (the time step is ours to choose, as PySPH chose its 1 ms)."""
+    pts = [(r, default_cfl) for r in rtols]
+    pts += [(max(rtols), c) for c in cfls if c != default_cfl]
+    return pts
+
+
 def choose(ours, peer):
     """Fastest of our rows with both front errors no worse than the peer's (or None)."""
     ok = [r for r in ours if r["front_vs_martin_moyce_relative_max"]
@@ -202,30 +210,34 @@ def wait_for_quiet(max_wait, threshold=0.1):
 
 
 # ---- our runs ---------------------------------------------------------------------------
-def run_ours(rtol, threads, t_end=T_END, repeats=1):
-    """Our row at PPE tolerance ``rtol``: the fastest of ``repeats`` runs (deterministic)."""
-    rows = [_run_ours(rtol, threads, t_end) for _ in range(repeats)]
+def run_ours(rtol, threads, t_end=T_END, repeats=1, cfl=0.3):
+    """Our row at PPE tolerance ``rtol`` and CFL ``cfl``: the fastest of ``repeats`` runs
+    (the runs themselves are deterministic)."""
+    rows = [_run_ours(rtol, threads, t_end, cfl) for _ in range(repeats)]
     for r in rows:
-        print(f"ours rtol {rtol:g}, {threads} threads: {r['wall_seconds']:.1f} s, cores busy "
-              f"before {100 * r['busy_before']:.0f} %", flush=True)
+        print(f"ours rtol {rtol:g}, cfl {cfl:g}, {threads} threads: {r['wall_seconds']:.1f} s, "
+              f"cores busy before {100 * r['busy_before']:.0f} %", flush=True)
     return min(rows, key=lambda r: r["wall_seconds"])
 
 
-def _run_ours(rtol, threads, t_end):
+def _run_ours(rtol, threads, t_end, cfl=0.3):
     import numba
     from ..linear_solvers import SolverSettings
     from ..schemes import SchemeConfig
     from ..simulation import run
+    from ..timestep import TimeStepRule
     numba.set_num_threads(threads)
     busy = wait_for_quiet(WAIT) if t_end > 0.05 else math.nan
     scheme = SchemeConfig("delta-isph", solver=SolverSettings(rtol=rtol))
     t0 = time.perf_counter()
-    r = run("dambreak", scheme, resolution=RESOLUTION, params=PARAMS, t_end=t_end)
+    r = run("dambreak", scheme, resolution=RESOLUTION, params=PARAMS, t_end=t_end,
+            timestep=TimeStepRule(cfl=cfl))
     wall = time.perf_counter() - t0
     h = r.history_arrays()
     T, Z = np.asarray(r.series["T"]), np.asarray(r.series["Z"])
     mm, mps = front_errors(T, Z)
-    return dict(code="isph_teach", scheme="delta-isph", tolerance=rtol, threads=threads,
+    return dict(code="isph_teach", scheme="delta-isph", tolerance=rtol, cfl=cfl,
+                threads=threads,
                 particles=int(r.state.n_fluid), dx=A / RESOLUTION, steps=len(r.history),
                 wall_seconds=wall, loop_seconds=r.wall_seconds,
                 seconds_per_simulated_second=wall / r.state.t,
@@ -259,6 +271,7 @@ def run_peer(python, venv, work, t_end=T_END, repeats=1):
     T, Z = front_series(d["t"], d["xmax"], x_wall, d["dx"])
     mm, mps = front_errors(T, Z)
     row = dict(code="pysph-1.0b2", scheme="sisph", tolerance="~2 Jacobi sweeps",
+               cfl="fixed dt",
                threads=int(pysph_env(venv)["OMP_NUM_THREADS"]), particles=d["n"],
                dx=d["dx"], steps=max(d["count"]), wall_seconds=wall, loop_seconds=loop,
                seconds_per_simulated_second=wall / d["t"][-1],
@@ -273,12 +286,13 @@ def run_peer(python, venv, work, t_end=T_END, repeats=1):
 def write_fronts(rows, path):
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(("code", "tolerance", "threads", "T", "Z"))
+        w.writerow(("code", "tolerance", "cfl", "threads", "T", "Z"))
         for r in rows:
             T, Z = r["T"], r["Z"]
             keep = np.r_[True, np.diff(np.floor(T / 0.05)) > 0]   # one per 0.05 of T
             for t, z in zip(T[keep], Z[keep]):
-                w.writerow((r["code"], r["tolerance"], r["threads"], f"{t:.4f}", f"{z:.4f}"))
+                w.writerow((r["code"], r["tolerance"], r["cfl"], r["threads"], f"{t:.4f}",
+                            f"{z:.4f}"))
 
 
 def plot(rows, path):
@@ -296,13 +310,14 @@ def plot(rows, path):
             pass
     for r in rows:
         ax.plot(r["T"], r["Z"], label=f"{r['code']} {r['scheme']} tol {r['tolerance']} "
-                f"({r['threads']} thr)")
+                f"cfl {r['cfl']} ({r['threads']} thr)")
     ax.set_xlim(0, 3.3)
     ax.set_ylim(0.9, 5)
     ax.set_xlabel("T = t sqrt(2g/a)")
     ax.set_ylabel("Z = x/a")
     ax.legend(fontsize=6)
-    labels = [f"{r['code']}\n{r['tolerance']}\n{r['threads']} thr" for r in rows]
+    labels = [f"{r['code']}\n{r['tolerance']}\ncfl {r['cfl']}\n{r['threads']} thr"
+              for r in rows]
     bx.bar(range(len(rows)), [r["seconds_per_simulated_second"] for r in rows])
     bx.set_xticks(range(len(rows)), labels, fontsize=6)
     bx.set_ylabel("wall seconds per simulated second")
@@ -335,11 +350,13 @@ def main(args):
     print(f"pysph: {peer['wall_seconds']:.1f} s, {peer['particles']} fluid, dx "
           f"{peer['dx']:.4g}, {peer['steps']} steps, {len(info['t'])} outputs", flush=True)
     _run_ours(1e-4, threads, t_end=0.01)                  # warm: compiles, once
-    ours = [run_ours(rtol, threads, t_end, args.repeats) for rtol in rtols]
+    cfls = args.cfls or ([] if args.quick else [0.6, 1.0])
+    ours = [run_ours(rtol, threads, t_end, args.repeats, cfl)
+            for rtol, cfl in settings(rtols, cfls)]
     matched = choose(ours, peer)
     best = matched or min(ours, key=lambda r: r["front_vs_martin_moyce_relative_max"])
     if threads != 1:
-        ours.append(run_ours(best["tolerance"], 1, t_end, args.repeats))
+        ours.append(run_ours(best["tolerance"], 1, t_end, args.repeats, best["cfl"]))
     rows = [peer] + ours
     ratio = peer["seconds_per_simulated_second"] / best["seconds_per_simulated_second"]
     loop_ratio = (peer["loop_seconds_per_simulated_second"]
@@ -356,8 +373,8 @@ def main(args):
               f"of fluid at spacing {info['dx']:.4g} m ({info['n']} particles)",
               f"ours: dambreak resolution {RESOLUTION} column_width 1 tank_length 4 t_end "
               f"{t_end}",
-              f"ratio pysph/ours per simulated second at tolerance {best['tolerance']:g} "
-              f"({best['threads']} threads): {ratio:.2f} by wall time, {loop_ratio:.2f} by "
+              f"ratio pysph/ours per simulated second at tolerance {best['tolerance']:g}, "
+              f"cfl {best['cfl']:g} ({best['threads']} threads): {ratio:.2f} by wall time, {loop_ratio:.2f} by "
               f"time-loop time (> 1: ours faster)"
               + ("" if matched else "; NO tolerance of ours matched PySPH's front errors, "
                  "this is the most accurate of ours")]

@@ -7,7 +7,11 @@ a case is the set of runs no other run beats on both time and error.
 Errors: taylor-green ``decay_error`` (t = 1); elliptical-drop ``semi_axis_error``
 (t = 0.0076); dambreak the largest |relative| front difference from Martin & Moyce 2.25 in
 for T <= 2.8 (default geometry; note that accurate solvers run ~15 % ahead of that
-experiment, so this error has a floor well above zero).
+experiment, so this error has a floor well above zero); spheric2 (t = 5 s) two cases from
+the same runs, "spheric2 H2" (RMS error of gauge H2 against the experiment over
+[0.2, 4.5] s, metres) and "spheric2 P3" (RMS error of probe P3 over [0.3, 5] s, pascals),
+see :mod:`isph_teach.spheric2_metrics`. A run that fails has no error and is listed with
+its status.
 """
 import math
 import os
@@ -17,6 +21,8 @@ CASES = {
     "elliptical-drop": dict(scene="elliptical-drop", t_end=0.0076, base=20,
                             resolutions=[10, 20, 40]),
     "dambreak": dict(scene="dambreak", t_end=0.16, base=16, resolutions=[8, 16, 32]),
+    "spheric2": dict(scene="spheric2", t_end=5.0, base=16, resolutions=[16, 24, 32],
+                     probes=("H2", "P3")),
 }
 CFLS = [0.15, 0.3, 0.5]
 RTOLS = [1e-4, 1e-6, 1e-8]
@@ -43,10 +49,27 @@ def points(cases=None, schemes=SCHEMES, quick=False):
     return out
 
 
+def expand(rows):
+    """One row per (run, measured probe) for the cases that score several probes."""
+    out = []
+    for r in rows:
+        probes = CASES.get(r["case"], {}).get("probes")
+        if not probes:
+            out.append(r)
+            continue
+        for name in probes:
+            m = r.get(name) if isinstance(r.get(name), dict) else {}
+            out.append(dict(r, case=f"{r['case']} {name}", probe_error=m.get("rms_error",
+                                                                              math.nan)))
+    return out
+
+
 def error_of(row):
     case = row["case"]
     if row.get("status") != "completed":
         return math.nan
+    if "probe_error" in row:
+        return row["probe_error"]
     if case == "taylor-green":
         return row.get("decay_error", math.nan)
     if case == "elliptical-drop":
@@ -115,7 +138,7 @@ def main(args):
         print(f"[{i}/{n}] {row['case']} {row['scheme']} {row['setting']} res "
               f"{row['resolution']:g} cfl {row['cfl']:g} rtol {row['rtol']:g}: "
               f"{row.get('status')}", flush=True)
-    rows = sweep(pts, max_workers=args.workers, progress=progress)
+    rows = expand(sweep(pts, max_workers=args.workers, progress=progress))
     for r in rows:
         r["error"] = error_of(r)
         r.setdefault("wall_seconds", math.nan)
