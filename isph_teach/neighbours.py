@@ -82,7 +82,8 @@ def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
                         continue
                     kx = kx % nx
                 c = kx + nx * ky
-                for s in range(cstart[c], cstart[c + 1]):
+                # unsigned: no negative-index fix-up on xs[s], ys[s], order[s]
+                for s in range(np.uint64(cstart[c]), np.uint64(cstart[c + 1])):
                     dx = xi - xs[s]
                     dy = yi - ys[s]
                     if per_x:

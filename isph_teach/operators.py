@@ -29,8 +29,8 @@ def _gradient(start, nbr, rx, ry, f, vol, p, sign):
     for i in prange(n):
         sx = 0.0
         sy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             c = vol[j] * (p[j] + sign * p[i]) * f[k]
             sx += c * rx[k]
             sy += c * ry[k]
@@ -45,8 +45,8 @@ def _divergence(start, nbr, rx, ry, f, vol, ux, uy, sign, include):
     d = np.zeros(n)
     for i in prange(n):
         s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             if not include[j]:
                 continue
             s += vol[j] * f[k] * ((ux[j] + sign * ux[i]) * rx[k] + (uy[j] + sign * uy[i]) * ry[k])
@@ -61,8 +61,8 @@ def _laplacian(start, nbr, f, vol, p, include):
     out = np.zeros(n)
     for i in prange(n):
         s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             if include[j]:
                 s += 2.0 * vol[j] * (p[i] - p[j]) * f[k]
         out[i] = s
@@ -82,8 +82,8 @@ def _gradient_plus_walls_push(start, nbr, rx, ry, f, vol, p, is_fluid):
     for i in prange(n):
         sx = 0.0
         sy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             s = p[j] + p[i]
             if not is_fluid[j] and s < 0.0:
                 s = 0.0        # a wall pushes, it never pulls
@@ -156,8 +156,8 @@ def _delta_momentum(start, nbr, rx, ry, f, vol, ux, uy, p, rho, alpha_sigma):
     for i in prange(n):
         sx = 0.0
         sy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             r2 = rx[k] * rx[k] + ry[k] * ry[k]
             # pi_ij = (u_j - u_i) . r_ji / |r_ij|^2, with r_ji = -r_ij
             pij = -((ux[j] - ux[i]) * rx[k] + (uy[j] - uy[i]) * ry[k]) / r2
@@ -222,8 +222,8 @@ def _shepard(start, nbr, w, vol, p, w0, include):
     for i in prange(n):
         num = vol[i] * w0 * p[i]
         den = vol[i] * w0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
+        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+            j = np.uint64(nbr[k])
             if include[j]:
                 num += vol[j] * w[k] * p[j]
                 den += vol[j] * w[k]

@@ -73,24 +73,28 @@ def cell_aggregates(x, y, active, spacing, cell=CELL, max_coarse=MAX_COARSE):
 
 @njit(**JIT_FLAGS)
 def coarse_matrix(indptr, indices, data, agg, nc, s):
-    """Dense A_c = P^T (A + s 1 1^T / n) P."""
+    """Dense A_c = P^T (A + s 1 1^T / n) P, and the diagonal of A (one pass over A)."""
     n = len(indptr) - 1
     ac = np.zeros((nc, nc))
     size = np.zeros(nc)
+    diag = np.zeros(n)
     for i in range(n):
         ci = agg[i]
-        if ci < 0:
-            continue
-        size[ci] += 1.0
-        for k in range(indptr[i], indptr[i + 1]):
-            cj = agg[indices[k]]
-            if cj >= 0:
+        if ci >= 0:
+            size[ci] += 1.0
+        # unsigned: no negative-index fix-up on agg[...] (see krylov_numba)
+        for k in range(np.uint64(indptr[i]), np.uint64(indptr[i + 1])):
+            j = np.uint64(indices[k])
+            if j == np.uint64(i):
+                diag[i] += data[k]
+            cj = agg[j]
+            if ci >= 0 and cj >= 0:
                 ac[ci, cj] += data[k]
     if s != 0.0:
         for a in range(nc):
             for b in range(nc):
                 ac[a, b] += s * size[a] * size[b] / n
-    return ac
+    return ac, diag
 
 
 @njit(**JIT_FLAGS)
@@ -120,11 +124,11 @@ class TwoLevel:
     """The preconditioner of this module for one CSR matrix (``s``: gauge shift)."""
 
     def __init__(self, csr, agg, nc, s=0.0, omega=OMEGA):
-        d = csr.diagonal() + (s / csr.shape[0] if s else 0.0)
-        self.inv_diag = np.where(d != 0.0, omega / np.where(d != 0.0, d, 1.0), 1.0)
         self.agg = np.ascontiguousarray(agg, np.int64)
         self.nc = int(nc)
-        ac = coarse_matrix(csr.indptr, csr.indices, csr.data, self.agg, self.nc, float(s))
+        ac, d = coarse_matrix(csr.indptr, csr.indices, csr.data, self.agg, self.nc, float(s))
+        d = d + (s / csr.shape[0] if s else 0.0)
+        self.inv_diag = np.where(d != 0.0, omega / np.where(d != 0.0, d, 1.0), 1.0)
         self.coarse_ok = True
         try:
             cinv = np.linalg.inv(ac) if self.nc else np.zeros((0, 0))

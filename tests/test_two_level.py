@@ -53,8 +53,9 @@ def test_coarse_matrix_is_the_galerkin_product(dambreak_system, shift):
     n = A.shape[0]
     P = _prolongation(agg, nc)
     expected = (P.T @ (A + shift * sp.csr_matrix(np.ones((n, n))) / n) @ P).toarray()
-    got = coarse_matrix(A.indptr, A.indices, A.data, agg, nc, shift)
+    got, diag = coarse_matrix(A.indptr, A.indices, A.data, agg, nc, shift)
     assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * abs(expected).max())
+    assert np.array_equal(diag, A.diagonal())
 
 
 def test_preconditioner_is_jacobi_plus_coarse_solve(dambreak_system):

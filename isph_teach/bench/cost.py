@@ -5,7 +5,9 @@ process; the first step of every run is excluded from the timings and reported a
 ``compile_seconds``). Phases come from :func:`isph_teach.schemes.advance`: neighbour
 search, operators (all SPH sums, matrix assembly, velocity update, shifting) and the
 pressure solve; "rest" is the remainder of the wall time (diagnostics, probes, Python).
-The growth exponent k fits seconds per step = c N^k over the resolutions of a case.
+The growth exponent k fits seconds per step = c N^k over the resolutions of a case (at the
+default PPE tolerance). Extra rows: delta-isph dambreak at the largest resolution at
+looser tolerances (``LOOSER_RTOLS``), to show what the tolerance costs.
 """
 import math
 import os
@@ -18,30 +20,36 @@ CASES = {
 }
 RESOLUTIONS = [16, 32, 64]
 FULL_RESOLUTIONS = [16, 32, 64, 128]
-COLUMNS = ("case", "scheme", "resolution", "n_fluid", "n_wall", "steps", "threads",
+COLUMNS = ("case", "scheme", "resolution", "rtol", "n_fluid", "n_wall", "steps", "threads",
            "us_per_particle_step", "us_neighbours", "us_operators", "us_ppe_solve", "us_rest",
-           "ppe_iterations_mean", "ppe_method", "compile_seconds", "wall_seconds")
+           "ppe_iterations_mean", "ppe_method", "ppe_preconditioner", "compile_seconds",
+           "wall_seconds")
+LOOSER_RTOLS = (1e-6, 1e-4)   # extra delta-isph dambreak points at the largest resolution
 
 
-def measure(case, scheme, resolution, threads):
-    """One timed run (after a short warm-up run in the same process)."""
+def measure(case, scheme, resolution, threads, rtol=None):
+    """One timed run (after a short warm-up run in the same process); ``rtol`` None: the
+    default PPE tolerance."""
     import numba
+    from ..linear_solvers import SolverSettings
     from ..simulation import run
     numba.set_num_threads(threads)
     c = CASES[case]
-    run(c["scene"], scheme, resolution=8, t_end=c["t_end"] / 10)      # warm-up
-    r = run(c["scene"], scheme, resolution=resolution, t_end=c["t_end"])
+    solver = SolverSettings() if rtol is None else SolverSettings(rtol=rtol)
+    run(c["scene"], scheme, resolution=8, t_end=c["t_end"] / 10, solver=solver)   # warm-up
+    r = run(c["scene"], scheme, resolution=resolution, t_end=c["t_end"], solver=solver)
     s = r.summary()
     steps, n = s["steps"] - 1, s["n_fluid"]     # the first step is excluded from timings
     scale = 1e6 / max(steps, 1) / max(n, 1)
     phases = {k: s.get(f"seconds_{k}", 0.0) * scale for k in ("neighbours", "operators",
                                                               "ppe_solve")}
     total = s["wall_seconds"] * scale
-    return dict(case=case, scheme=scheme, resolution=resolution, n_fluid=n,
+    return dict(case=case, scheme=scheme, resolution=resolution, rtol=solver.rtol, n_fluid=n,
                 n_wall=s["n_wall"], steps=steps, threads=threads, us_per_particle_step=total,
                 us_neighbours=phases["neighbours"], us_operators=phases["operators"],
                 us_ppe_solve=phases["ppe_solve"], us_rest=total - sum(phases.values()),
                 ppe_iterations_mean=s["ppe_iterations_mean"], ppe_method=s["ppe_method"],
+                ppe_preconditioner=s.get("ppe_preconditioner"),
                 compile_seconds=s["compile_seconds"], wall_seconds=s["wall_seconds"])
 
 
@@ -99,6 +107,7 @@ def plot(rows, path):
 
 def main(args):
     from .machine import describe
+    from ..linear_solvers import SolverSettings
     from .results import header, write_csv, write_machine
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
@@ -124,7 +133,15 @@ def main(args):
                           f"(solve {row['us_ppe_solve']:.2f}, operators "
                           f"{row['us_operators']:.2f}, neighbours {row['us_neighbours']:.2f})",
                           flush=True)
-    k = growth_exponents(rows)
+    if "dambreak" in cases and "delta-isph" in args.schemes and not args.quick:
+        for rtol in LOOSER_RTOLS:        # the tolerance trade at the largest resolution
+            for threads in thread_counts:
+                row = measure("dambreak", "delta-isph", max(resolutions), threads, rtol)
+                rows.append(row)
+                print(f"dambreak delta-isph res {max(resolutions)} rtol {rtol:g} threads "
+                      f"{threads}: {row['us_per_particle_step']:.2f} µs/particle-step",
+                      flush=True)
+    k = growth_exponents([r for r in rows if r["rtol"] == SolverSettings().rtol])
     lines = header("cost suite", machine, args.argv,
                    f"numba {machine['numba']}; the first step of each run (compilation) excluded")
     lines += [f"growth: {case} {scheme} {threads} thread(s): time per step ~ N^{v:.3f}"
