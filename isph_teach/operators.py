@@ -74,41 +74,6 @@ def gradient_plus(pairs, vol, p):
     return _gradient(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, p, 1.0)
 
 
-@njit(**PARALLEL_JIT_FLAGS)
-def _gradient_plus_walls_push(start, nbr, rx, ry, f, vol, p, is_fluid):
-    n = len(start) - 1
-    gx = np.zeros(n)
-    gy = np.zeros(n)
-    for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            s = p[j] + p[i]
-            if not is_fluid[j] and s < 0.0:
-                s = 0.0        # a wall pushes, it never pulls
-            c = vol[j] * s * f[k]
-            sx += c * rx[k]
-            sy += c * ry[k]
-        gx[i] = sx
-        gy[i] = sy
-    return gx, gy
-
-
-def gradient_plus_walls_push(pairs, vol, p, is_fluid):
-    """G+{p} with the wall pairs made compressive only: max(p_i + p_w, 0) for wall j.
-
-    The wall is a contact: it can push a fluid particle off but cannot hold it. With plain
-    G+ a fluid particle leaving a wall (a jet tip, no fluid neighbour) has D-{u*} > 0
-    against the wall particles at rest, gets p < 0 from the pressure equation and the
-    wall term sucks it back: the dam-break run-up jet (H/dx = 32) was bent round the top
-    corner of the far wall at 300 g (p_i = -7.4 kPa, p_w = -2.7 kPa), slid over the wall
-    top and down its outside, out of the domain. Fluid-fluid pairs are unchanged.
-    """
-    return _gradient_plus_walls_push(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f,
-                                     vol, p, is_fluid)
-
-
 def gradient_minus(pairs, vol, p):
     """G-{p}_i = sum_j omega_j (p_j - p_i) grad W_ij; returns (gx, gy)."""
     return _gradient(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, p, -1.0)

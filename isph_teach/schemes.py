@@ -13,12 +13,6 @@ One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 
 2. u* = u^n + dt (nu L{u^n} + g [+ eq. 8 term]);
 3. solve the pressure system of :mod:`isph_teach.ppe` at r*;
 4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+ or, for Brookshaw, renormalised G-);
-   with walls, each wall pair of G+ uses max(p_i + p_w, 0): a wall pushes, never pulls
-   (:func:`isph_teach.operators.gradient_plus_walls_push`; our addition, not the paper's:
-   without it a thin run-up jet on a dam-break wall, whose only neighbours are wall
-   particles, gets suction from the pressure equation and is pulled round the wall top and
-   out of the tank, measured at H/dx = 16 to 40; the cost is that where it acts, the
-   update no longer removes all of the divergence the pressure was solved for);
 5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
 """
 import math
@@ -252,8 +246,6 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
         gx, gy = op.gradient_minus(pairs, vol, p)
         L = op.renormalisation_matrices(pairs, vol)
         gx, gy = L[:, 0] * gx + L[:, 1] * gy, L[:, 2] * gx + L[:, 3] * gy
-    elif model.has_walls:
-        gx, gy = op.gradient_plus_walls_push(pairs, vol, p, f)
     else:
         gx, gy = op.gradient_plus(pairs, vol, p)
     state.ux[:] = np.where(f, ux_s - dt / model.rho * gx, 0.0)
