@@ -21,8 +21,11 @@ CASES = {
     "elliptical-drop": dict(scene="elliptical-drop", t_end=0.0076, base=20,
                             resolutions=[10, 20, 40]),
     "dambreak": dict(scene="dambreak", t_end=0.16, base=16, resolutions=[8, 16, 32]),
+    # no isph on spheric2: after the impact its time step collapses to ~1e-5 s (the rule's
+    # sqrt(max|p| / rho) with checkerboard pressures of 3e5 Pa), a run to 5 s would take days
+    # (data/spheric2/README.md); it neither finishes nor fails
     "spheric2": dict(scene="spheric2", t_end=5.0, base=16, resolutions=[16, 24, 32],
-                     probes=("H2", "P3")),
+                     probes=("H2", "P3"), schemes=("delta-isph", "brookshaw-isph")),
 }
 CFLS = [0.15, 0.3, 0.5]
 RTOLS = [1e-4, 1e-6, 1e-8]
@@ -41,6 +44,8 @@ def points(cases=None, schemes=SCHEMES, quick=False):
         if quick:
             grid = [("resolution", min(c["resolutions"]) // 2, 0.3, 1e-6)]
         for scheme in schemes:
+            if scheme not in c.get("schemes", SCHEMES):
+                continue
             for setting, res, cfl, rtol in grid:
                 out.append(dict(case=case, setting=setting, scene=c["scene"], scheme=scheme,
                                 resolution=res, t_end=c["t_end"] / (10 if quick else 1),
