@@ -103,6 +103,11 @@ class _GaugedOperator(spla.LinearOperator):
         return self.csr.tocsc()
 
 
+def inverse_diagonal(d, weight=1.0):
+    """weight / d, with 1 where d is zero (a row that Jacobi then leaves unscaled)."""
+    return np.where(d != 0.0, weight / np.where(d != 0.0, d, 1.0), 1.0)
+
+
 def _two_level(A, aggregates):
     from .two_level import TwoLevel
     if aggregates is None:
@@ -120,8 +125,7 @@ def _preconditioner(A, kind, aggregates=None):
         return spla.LinearOperator(A.shape, matvec=_two_level(A, aggregates),
                                    dtype=np.float64)
     if kind == "jacobi":
-        d = A.diagonal()
-        inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
+        inv = inverse_diagonal(A.diagonal())
         return spla.LinearOperator(A.shape, matvec=lambda v: inv * v, dtype=np.float64)
     ilu = spla.spilu(A.tocsc(), drop_tol=1e-5, fill_factor=20)
     return spla.LinearOperator(A.shape, matvec=ilu.solve, dtype=np.float64)
@@ -257,8 +261,7 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
         if not two.coarse_ok:
             label = "two-level (coarse system singular: Jacobi only)"
     elif settings.preconditioner == "jacobi":
-        d = A.diagonal()
-        inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 1.0)
+        inv = inverse_diagonal(A.diagonal())
     else:
         inv = np.ones(n)
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)

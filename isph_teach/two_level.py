@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from .jit import JIT_FLAGS
+from .linear_solvers import inverse_diagonal
 
 OMEGA = 0.7          # weight of the Jacobi part
 CELL = 8.0           # aggregate side in particle spacings
@@ -128,7 +129,7 @@ class TwoLevel:
         self.nc = int(nc)
         ac, d = coarse_matrix(csr.indptr, csr.indices, csr.data, self.agg, self.nc, float(s))
         d = d + (s / csr.shape[0] if s else 0.0)
-        self.inv_diag = np.where(d != 0.0, omega / np.where(d != 0.0, d, 1.0), 1.0)
+        self.inv_diag = inverse_diagonal(d, omega)
         self.coarse_ok = True
         try:
             cinv = np.linalg.inv(ac) if self.nc else np.zeros((0, 0))
