@@ -138,10 +138,12 @@ class StepRecord:
     ppe_preconditioner: str = ""
 
 
-def _predict(state, model, scheme, dt, workspace=None):
+def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     """Steps 1-3 of a step (they move ``state``'s fluid to r*): the predicted velocity and
     the assembled pressure system. Returns a dict of what the rest of the step needs.
-    ``workspace``: see :func:`advance`."""
+    ``workspace``: see :func:`advance`. ``aggregates``: attach the two-level
+    preconditioner's cell aggregates to the system (None: only when the scheme's solver
+    will use them)."""
     f = state.is_fluid
     vol = state.vol
     un_x, un_y = state.ux.copy(), state.uy.copy()
@@ -183,7 +185,10 @@ def _predict(state, model, scheme, dt, workspace=None):
                       hint=None if workspace is None else workspace.get("row_lengths"))
     if workspace is not None:
         workspace["row_lengths"] = system.row_lengths
-    system.aggregates = cell_aggregates(state.x, state.y, ~system.fixed, model.dx)
+    if aggregates is None:
+        aggregates = solver_settings(scheme, model).preconditioner == "two-level"
+    if aggregates:
+        system.aggregates = cell_aggregates(state.x, state.y, ~system.fixed, model.dx)
     return dict(un_x=un_x, un_y=un_y, pairs=pairs, t_pairs=t_pairs, ux_s=ux_s, uy_s=uy_s,
                 surface=surface, level=level, kind=kind, system=system)
 
@@ -207,8 +212,9 @@ def solver_settings(scheme, model):
 def build_pressure_system(state, model, scheme, dt):
     """The pressure system one step of ``scheme`` would solve from ``state`` (left
     unchanged): a :class:`~isph_teach.ppe.PressureSystem`. For studying the solvers on a
-    given particle configuration (``isph-teach bench ppe``)."""
-    return _predict(state.copy(), model, scheme.resolved(), dt)["system"]
+    given particle configuration (``isph-teach bench ppe``); it carries the two-level
+    aggregates whatever the scheme's own preconditioner."""
+    return _predict(state.copy(), model, scheme.resolved(), dt, aggregates=True)["system"]
 
 
 def advance(state, model, scheme, dt, phases=None, workspace=None):
