@@ -93,3 +93,27 @@ def test_a_run_ends_at_t_end_without_a_sliver_step():
     assert r.state.t == pytest.approx(0.0505, abs=1e-15)
     assert dts.min() >= 0.5 * dts.max() - 1e-15
     assert len(dts) == 6
+
+
+def test_dambreak_lid_is_a_switch():
+    a = make_scene("dambreak", 8)
+    top = a.wall_height
+    _, closed = a.build(3)
+    _, open_ = make_scene("dambreak", 8, lid="off").build(3)
+    roof = lambda st: int(np.sum(~st.is_fluid & (st.y > top)))  # noqa: E731
+    assert a.lid is True and roof(closed) > 0 and roof(open_) == 0
+    assert make_scene("dambreak", 8, lid="on").lid is True
+    assert make_scene("dambreak", 8, lid=0).lid is False
+    with pytest.raises(ValueError, match="lid must be on or off"):
+        make_scene("dambreak", 8, lid="maybe")
+
+
+def test_dambreak_run_up_jet_stays_in_the_closed_tank():
+    # open top, this run fails at t = 0.228 s: the jet is sucked round the far wall's top
+    # corner and out of the domain (see the dambreak scene's docstring)
+    r = run("dambreak", "delta-isph", resolution=16, t_end=0.3)
+    s = r.summary()
+    assert s["status"] == "completed" and s["ppe_failures"] == 0
+    f, half = r.state.is_fluid, 0.5 * r.scene.dx   # not past the first wall-particle line
+    assert np.all(r.state.x[f] < r.scene.length + half)
+    assert np.all(r.state.y[f] < r.scene.wall_height + half)

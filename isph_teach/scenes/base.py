@@ -14,11 +14,22 @@ class Param:
     doc: str
     lo: float | None = None       # allowed range for numbers (inclusive), None = open
     hi: float | None = None
-    kind: str = "float"           # float | probes | gauges
+    kind: str = "float"           # float | bool | probes | gauges
 
     def check(self, name, value):
         if value is None and self.default is None:
             return None
+        if self.kind == "bool":
+            words = {"true": True, "on": True, "yes": True, "1": True,
+                     "false": False, "off": False, "no": False, "0": False}
+            if isinstance(value, (bool, np.bool_)):
+                return bool(value)
+            if isinstance(value, (int, float)) and value in (0, 1):
+                return bool(value)
+            if isinstance(value, str) and value.strip().lower() in words:
+                return words[value.strip().lower()]
+            raise ValueError(f"parameter {name} must be on or off (true/false, 1/0), "
+                             f"got {value!r}")
         if self.kind == "float":
             try:
                 v = float(value)
@@ -138,12 +149,14 @@ def block(x0, x1, y0, y1, dx):
     return gx.ravel().copy(), gy.ravel().copy()
 
 
-def tank_walls(x0, x1, y0, top, dx, layers):
-    """Floor and two side walls of a tank [x0, x1] above y0, up to ``top``, ``layers`` deep."""
+def tank_walls(x0, x1, y0, top, dx, layers, lid=False):
+    """Floor and two side walls of a tank [x0, x1] above y0, up to ``top``, ``layers`` deep;
+    with ``lid``, also a roof above ``top``."""
     from ..walls import lattice_walls
     t = layers * dx
-    return lattice_walls(
-        [(x0 - t, x1 + t), (x0 - t, x0), (x1, x1 + t)],
-        [(y0 - t, y0), (y0, top), (y0, top)],
-        dx,
-    )
+    xs = [(x0 - t, x1 + t), (x0 - t, x0), (x1, x1 + t)]
+    ys = [(y0 - t, y0), (y0, top), (y0, top)]
+    if lid:
+        xs.append((x0 - t, x1 + t))
+        ys.append((top, top + t))
+    return lattice_walls(xs, ys, dx)

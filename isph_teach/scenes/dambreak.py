@@ -4,6 +4,17 @@ A column ``column_width`` (a) wide and ``aspect`` x a high stands against the le
 tank of length ``tank_length``. The surge front is reported as Z = x_front / a against
 T = t sqrt(2 g / a), x measured from the wall behind the column, Z(0) = 1. Resolution is
 particles per column width (a / dx).
+
+The tank is closed by a lid at ``tank_height`` unless ``lid`` is off. The lid matters only
+once the run-up jet on the far wall reaches it (t of about 0.22 s for the default 2.25 in
+column, T of about 4.1). Without it the jet passes the top corner of the far wall, and
+there delta-isph and isph fail: the fixed wall particles that the jet leaves behind look like
+an expansion to D-{u*}, the pressure equation answers with suction (-8 kPa at H/dx = 16),
+and G+ pulls the jet round the corner and down the outside of the tank (a particle leaves
+the domain at t = 0.228 s, H/dx = 16). A taller open wall only delays this. The lid gives
+the jet a roof to hit instead; a few particles then hang from it, held by the same suction
+(G+ with a negative pressure attracts, walls included). Neither scheme has a free-surface
+condition that would let the jet separate from a wall.
 """
 import math
 
@@ -22,6 +33,9 @@ class DamBreakScene(Scene):
         "aspect": Param(2.0, "-", "column height / width (n^2)", 0.1, 10.0),
         "tank_length": Param(None, "m", "tank length (default 4 a)", 1e-3, 1e4),
         "tank_height": Param(None, "m", "wall height (default 1.5 x column height)", 1e-3, 1e4),
+        "lid": Param(True, "-", "a roof on the tank at tank_height (off: open top; delta-isph "
+                     "and isph then fail once the run-up jet passes the far wall's top, "
+                     "t = 0.23 s at the default size)", kind="bool"),
         "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
         "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
         "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
@@ -74,7 +88,7 @@ class DamBreakScene(Scene):
         dx, a = self.dx, self.column_width
         fx, fy = block(0.0, a, 0.0, self.column_height, dx)
         top = dx * math.ceil(self.wall_height / dx)
-        wx, wy = tank_walls(0.0, self.length, 0.0, top, dx, wall_layers)
+        wx, wy = tank_walls(0.0, self.length, 0.0, top, dx, wall_layers, lid=self.lid)
         top_fluid = dx * round(self.column_height / dx)     # the lattice column's top
         hyd = lambda y: self.rho * self.g * np.maximum(top_fluid - y, 0.0)  # noqa: E731
         state = make_state((fx, fy), (0 * fx, 0 * fy), hyd(fy), (wx, wy), 0 * wx, dx)
