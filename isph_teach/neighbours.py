@@ -54,15 +54,17 @@ def _bin_particles(x, y, x0, y0, cs, nx, ny):
 
 @njit(**PARALLEL_JIT_FLAGS)
 def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h, code,
-            count_only, start, nbr, rx, ry, w, f):
-    """Count (``count_only``) or list the neighbours of every particle, sweeping the 3 x 3
-    cells around it; ``xs, ys`` are the positions in cell order (``x[order]``), so the
-    candidates of a cell are read contiguously. The fill pass also evaluates W and
+            count_only, start, nbr, rx, ry, w, f, active):
+    """Count (``count_only``) or list the neighbours of every ``active`` particle, sweeping
+    the 3 x 3 cells around it; ``xs, ys`` are the positions in cell order (``x[order]``),
+    so the candidates of a cell are read contiguously. The fill pass also evaluates W and
     W'/r for each pair."""
     n = len(x)
     counts = np.zeros(n, np.int64)
     rc2 = rc * rc
     for i in prange(n):
+        if not active[i]:
+            continue
         ci = cell[i]
         cx, cy = ci % nx, ci // nx
         xi = x[i]
@@ -107,7 +109,27 @@ def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
     return counts
 
 
-def find_pairs(x, y, h, kernel_code=0, periodic=None):
+@njit(**JIT_FLAGS)
+def _near_fluid(cell, fluid, nx, ny, reach):
+    """Particles in a cell at most ``reach`` cells (of size 2h) from a cell with fluid."""
+    has = np.zeros(nx * ny, np.bool_)
+    for i in range(len(cell)):
+        if fluid[i]:
+            has[cell[i]] = True
+    near = np.zeros(nx * ny, np.bool_)
+    for c in range(nx * ny):
+        if has[c]:
+            cx, cy = c % nx, c // nx
+            for ky in range(max(cy - reach, 0), min(cy + reach + 1, ny)):
+                for kx in range(max(cx - reach, 0), min(cx + reach + 1, nx)):
+                    near[kx + nx * ky] = True
+    active = np.empty(len(cell), np.bool_)
+    for i in range(len(cell)):
+        active[i] = fluid[i] or near[cell[i]]
+    return active
+
+
+def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
     """All pairs closer than the kernel support ``2h``.
 
     Parameters
@@ -116,6 +138,11 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None):
     h : smoothing length.
     periodic : None or ``(x0, x1, y0, y1, per_x, per_y)``; in a periodic direction the box
         must hold at least three cells of size ``2h``.
+    fluid : optional boolean mask. With it, only fluid particles and particles within
+        ``reach`` supports of the fluid get their own neighbour lists; the others (wall
+        particles far from the water, e.g. a tank's lid) get empty lists, but still appear
+        in the lists of the particles near them. The pressure system needs wall particles
+        up to two supports deep (walls.py), so ``reach`` 2 changes no result.
     """
     rc = SUPPORT_RADIUS * h
     x = np.ascontiguousarray(x, dtype=np.float64)
@@ -146,11 +173,15 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None):
     cs = rc
     cell, cstart, order = _bin_particles(x, y, x0, y0, cs, nx, ny)
     xs, ys = x[order], y[order]
+    if fluid is None or periodic is not None:
+        active = np.ones(len(x), np.bool_)
+    else:
+        active = _near_fluid(cell, np.asarray(fluid, np.bool_), nx, ny, int(reach))
     empty_i = np.zeros(0, np.int64)
     empty_f = np.zeros(0, np.float64)
     counts = _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
                      h, kernel_code, True, empty_i, empty_i, empty_f, empty_f, empty_f,
-                     empty_f)
+                     empty_f, active)
     start = np.zeros(len(x) + 1, np.int64)
     np.cumsum(counts, out=start[1:])
     npairs = int(start[-1])
@@ -160,5 +191,5 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None):
     w = np.empty(npairs, np.float64)
     f = np.empty(npairs, np.float64)
     _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h,
-            kernel_code, False, start, nbr, rx, ry, w, f)
+            kernel_code, False, start, nbr, rx, ry, w, f, active)
     return PairList(start, nbr, rx, ry, w, f, h)

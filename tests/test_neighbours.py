@@ -37,3 +37,25 @@ def test_periodic_search_equals_brute_force_with_minimum_image():
     p = find_pairs(x, y, 0.06, periodic=(0.0, 1.0, 0.0, 1.0, True, True))
     assert _pairs_set(p) == _brute(x, y, 0.12, box=1.0)
     assert np.max(np.hypot(p.rx, p.ry)) < 0.12
+
+
+def test_walls_far_from_the_fluid_get_no_list_and_nothing_else_changes():
+    from isph_teach.scenes import make_scene
+    from isph_teach.walls import wall_levels
+    sc = make_scene("dambreak", 12)          # a closed tank: the lid is far from the water
+    model, st = sc.build(6)
+    f = st.is_fluid
+    full = find_pairs(st.x, st.y, model.h)
+    part = find_pairs(st.x, st.y, model.h, fluid=f)
+    rows_full = np.diff(full.start)
+    rows_part = np.diff(part.start)
+    level = wall_levels(full.start, full.nbr, f, True)
+    kept = rows_part > 0
+    assert np.all(kept[f]) and np.all(kept[level > 0])      # every row the scheme reads
+    assert (~kept & ~f).sum() > 0.3 * (~f).sum()            # and far fewer wall rows
+    for i in np.flatnonzero(kept)[::7]:
+        a = slice(full.start[i], full.start[i + 1])
+        b = slice(part.start[i], part.start[i + 1])
+        assert np.array_equal(full.nbr[a], part.nbr[b]) and np.array_equal(full.f[a], part.f[b])
+    assert np.array_equal(rows_full[kept], rows_part[kept])
+    assert np.array_equal(wall_levels(part.start, part.nbr, f, True), level)
