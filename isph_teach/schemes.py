@@ -196,6 +196,22 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
                 surface=surface, level=level, kind=kind, system=system)
 
 
+def _initial_guess(p, dt, workspace):
+    """The solver's starting point: p^n extrapolated linearly in time from the last two
+    steps, p^n + (dt / dt_prev) (p^n - p^{n-1}) (just p^n on a first step or without a
+    ``workspace``). Measured, mean iterations against starting from p^n, rtol 1e-8:
+    delta-isph dambreak H/dx 64 22.3 -> 19.5, hydrostatic 24 15.2 -> 11.1, spheric2 16
+    26.1 -> 25.5; isph dambreak 32 479 -> 420; brookshaw-isph hydrostatic 24 23.2 -> 15.7.
+    Half the extrapolation was worse than the full one."""
+    if workspace is None:
+        return p
+    prev, dt_prev = workspace.get("p_prev"), workspace.get("dt_prev")
+    workspace["p_prev"], workspace["dt_prev"] = p.copy(), dt
+    if prev is None or len(prev) != len(p):
+        return p
+    return p + (dt / dt_prev) * (p - prev)
+
+
 def solver_settings(scheme, model):
     """The scheme's solver settings with ``preconditioner='auto'`` made explicit:
     two-level for delta-isph and brookshaw-isph in a scene with walls, Jacobi otherwise.
@@ -226,8 +242,9 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
     ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
     ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
     sums, matrix assembly, shifting) and "ppe_solve". ``workspace``, a dict kept from step
-    to step by the caller, lets a step reuse what the last one learnt (the pressure
-    matrix's row lengths); it changes the speed, never the result."""
+    to step by the caller, lets a step reuse what the last one learnt: the pressure
+    matrix's row lengths (speed only) and the last pressures, for the solver's starting
+    point (:func:`_initial_guess`; the result then moves within the solver tolerance)."""
     clock = time.perf_counter
     t_start = clock()
     if scheme.shifting is None:
@@ -239,7 +256,8 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
     ux_s, uy_s, surface, level = pr["ux_s"], pr["uy_s"], pr["surface"], pr["level"]
     kind, system = pr["kind"], pr["system"]
     t_solve = clock()
-    p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, state.p),
+    guess = _initial_guess(state.p, dt, workspace)
+    p, info = solve_linear(system.A, system.b, x0=np.where(system.fixed, 0.0, guess),
                            settings=solver_settings(scheme, model), symmetric=system.symmetric,
                            mean_gauge=model.closed_box, aggregates=system.aggregates)
     t_solved = clock()

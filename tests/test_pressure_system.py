@@ -132,3 +132,14 @@ def test_compiled_krylov_solvers_match_scipy(tank, gauge):
         assert len(i1.history) == i1.iterations and i1.history[-1] <= 1e-9
     with pytest.raises(ValueError, match="ilu"):
         SolverSettings(method="numba", preconditioner="ilu")
+
+
+def test_initial_guess_extrapolates_linearly_in_time():
+    from isph_teach.schemes import _initial_guess
+    ws = {}
+    p0, p1 = np.array([1.0, 2.0]), np.array([2.0, 2.5])
+    assert _initial_guess(p0, 0.1, ws) is p0            # first step: nothing to go on
+    # p(t) linear: a step half as long goes half as far
+    assert np.allclose(_initial_guess(p1, 0.05, ws), [2.5, 2.75])
+    assert np.array_equal(ws["p_prev"], p1) and ws["dt_prev"] == 0.05
+    assert _initial_guess(p1, 0.1, None) is p1
