@@ -32,6 +32,22 @@ def test_sweep_with_the_default_process_pool():
     _check(sweep(POINTS, max_workers=1))
 
 
+def test_stop_pool_ends_a_running_worker_at_once():
+    import multiprocessing
+    import time
+
+    from isph_teach.bench.sweep import stop_pool
+    ex = cf.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    busy = ex.submit(time.sleep, 60)
+    time.sleep(0.5)
+    procs = list(ex._processes.values())
+    assert procs and all(p.is_alive() for p in procs)
+    t0 = time.perf_counter()
+    stop_pool(ex)
+    assert not any(p.is_alive() for p in procs) and time.perf_counter() - t0 < 15
+    assert busy.done()
+
+
 def test_sweep_with_a_local_dask_cluster():
     distributed = pytest.importorskip("distributed")
     with distributed.Client(n_workers=1, threads_per_worker=1, processes=False) as client:

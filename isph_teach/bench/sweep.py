@@ -59,6 +59,17 @@ def run_point(point):
     return row
 
 
+def stop_pool(executor):
+    """Cancel what a process pool has not started and end the worker processes now
+    (``shutdown`` alone waits for the running points, which can take many minutes)."""
+    procs = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(timeout=10)
+
+
 def sweep(points, executor=None, max_workers=None, progress=None):
     """Run ``points`` (dicts for :func:`run_point`) and return their rows, in order.
 
@@ -82,6 +93,10 @@ def sweep(points, executor=None, max_workers=None, progress=None):
             if progress is not None:
                 progress(done, len(points), rows[i])
         return rows
+    except BaseException:          # Ctrl-C or a failed point: no worker may run on
+        if own:
+            stop_pool(executor)
+        raise
     finally:
         if own:
             executor.shutdown()
