@@ -45,7 +45,7 @@ def test_stop_pool_ends_a_running_worker_at_once():
     t0 = time.perf_counter()
     stop_pool(ex)
     assert not any(p.is_alive() for p in procs) and time.perf_counter() - t0 < 15
-    assert busy.done()
+    assert not (busy.done() and busy.exception() is None)   # it never completed normally
 
 
 def test_sweep_with_a_local_dask_cluster():
