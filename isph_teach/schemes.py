@@ -201,8 +201,10 @@ def _initial_guess(p, dt, workspace):
     steps, p^n + (dt / dt_prev) (p^n - p^{n-1}) (just p^n on a first step or without a
     ``workspace``). Measured, mean iterations against starting from p^n, rtol 1e-8:
     delta-isph dambreak H/dx 64 22.3 -> 19.5, hydrostatic 24 15.2 -> 11.1, spheric2 16
-    26.1 -> 25.5; isph dambreak 32 479 -> 420; brookshaw-isph hydrostatic 24 23.2 -> 15.7.
-    Half the extrapolation was worse than the full one."""
+    26.1 -> 25.5, elliptical-drop 20 34.9 -> 31.8; isph dambreak 32 479 -> 420;
+    brookshaw-isph hydrostatic 24 23.2 -> 15.7. In the periodic box it gains nothing
+    (taylor-green 25, delta-isph 30.8 -> 31.7, isph 180 -> 175). Half the extrapolation
+    was worse than the full one."""
     if workspace is None:
         return p
     prev, dt_prev = workspace.get("p_prev"), workspace.get("dt_prev")
