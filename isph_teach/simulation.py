@@ -295,6 +295,9 @@ class TimeLoop:
                           f"steps; the result holds what was computed so far{where}",
                           stacklevel=3)
         except SimulationError as exc:
+            hint = getattr(result.scene, "failure_hint", lambda message: None)(str(exc))
+            if hint:
+                exc.args = (f"{exc}; {hint}",)
             result.state = good
             result.failure = str(exc)
             result.failure_step, result.failure_t = exc.step, exc.t

@@ -108,6 +108,13 @@ def test_dambreak_lid_is_a_switch():
         make_scene("dambreak", 8, lid="maybe")
 
 
+def test_open_dambreak_tank_failure_says_what_to_try():
+    from isph_teach.errors import SimulationError
+    with pytest.raises(SimulationError, match="left the domain.*lid=on") as err:
+        run("dambreak", "delta-isph", resolution=16, t_end=0.3, params={"lid": "off"})
+    assert "lid=on" in err.value.result.failure
+
+
 def test_dambreak_run_up_jet_stays_in_the_closed_tank():
     # open top, this run fails at t = 0.228 s: the jet is sucked round the far wall's top
     # corner and out of the domain (see the dambreak scene's docstring)

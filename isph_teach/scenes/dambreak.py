@@ -101,6 +101,13 @@ class DamBreakScene(Scene):
                       domain=(-m, self.length + m, -m, top + 10 * self.column_height))
         return model, state
 
+    def failure_hint(self, message):
+        """What to try when a run of this scene fails (appended to the error message)."""
+        if not self.lid and "left the domain" in message:
+            return ("the tank is open (lid off), and the run-up jet was pulled over the top of "
+                    "a wall (see the dambreak scene's docstring); --set lid=on closes the tank")
+        return None
+
     def front(self, state):
         """Leading edge x of the fluid touching the floor region, + dx/2 (so Z(0) = 1)."""
         f = state.is_fluid & (state.y < 0.5 * self.column_width)
