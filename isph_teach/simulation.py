@@ -295,7 +295,7 @@ class TimeLoop:
                           f"steps; the result holds what was computed so far{where}",
                           stacklevel=3)
         except SimulationError as exc:
-            hint = getattr(result.scene, "failure_hint", lambda message: None)(str(exc))
+            hint = result.scene.failure_hint(str(exc))
             if hint:
                 exc.args = (f"{exc}; {hint}",)
             result.state = good

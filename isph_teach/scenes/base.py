@@ -138,6 +138,10 @@ class Scene:
     def probes(self):
         return list(self.pressure_probes), list(self.height_gauges)
 
+    def failure_hint(self, message):
+        """Scene-specific advice appended to a failed run's error ``message`` (or None)."""
+        return None
+
 
 def block(x0, x1, y0, y1, dx):
     """Lattice points at cell centres of [x0, x1] x [y0, y1], spacing dx."""
