@@ -45,8 +45,9 @@ def _hop(i, k, gmx, gmy, gpx, gpy, lap, start, nbr, wx, wy, cx, cy, corrected, d
     offx = a1x - delta * a2x
     offy = a1y - delta * a2y
     # the first visit of l in row i makes it a column (acc[l] is already zero: the caller
-    # re-zeroes acc after each row, see _rows_pass); unsigned indices: numba then skips the negative-index fix-up on each access
-    # (measured: this loop 20 -> 15 ms for the H/dx = 64 dam break, 12k rows)
+    # re-zeroes acc after each row, see _rows_pass); unsigned indices: numba then skips
+    # the negative-index fix-up on each access (measured: this loop 20 -> 15 ms for the
+    # H/dx = 64 dam break, 12k rows)
     for b in range(np.uint64(start[k]), np.uint64(start[k + 1])):
         l = np.uint64(nbr[b])
         if mark[l] != i:
