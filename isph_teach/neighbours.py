@@ -141,8 +141,9 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
     fluid : optional boolean mask. With it, only fluid particles and particles within
         ``reach`` supports of the fluid get their own neighbour lists; the others (wall
         particles far from the water, e.g. a tank's lid) get empty lists, but still appear
-        in the lists of the particles near them. The pressure system needs wall particles
-        up to two supports deep (walls.py), so ``reach`` 2 changes no result.
+        in the lists of the particles near them. The pressure system reads wall rows up to
+        ``wall_reach`` supports deep (1, or 2 with the delta term; walls.py), so that
+        ``reach`` changes no result.
     """
     rc = SUPPORT_RADIUS * h
     x = np.ascontiguousarray(x, dtype=np.float64)

@@ -151,10 +151,11 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     state.x[f] += dt * un_x[f]
     state.y[f] += dt * un_y[f]
     model.wrap(state)
-    # wall particles more than two supports from the water get no neighbour list of their
-    # own: nothing reads it (find_pairs; e.g. the dam-break tank's lid)
+    # wall particles beyond the scheme's reach into the walls (wall_reach supports from the
+    # water) get no neighbour list of their own: nothing reads it (find_pairs; e.g. the
+    # dam-break tank's lid)
     pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic,
-                       fluid=f if model.has_walls else None)
+                       fluid=f if model.has_walls else None, reach=scheme.wall_reach)
     t_pairs = time.perf_counter()
     # 2. velocity prediction (eqs. 2, 8)
     ax = np.zeros(state.n)

@@ -59,3 +59,8 @@ def test_walls_far_from_the_fluid_get_no_list_and_nothing_else_changes():
         assert np.array_equal(full.nbr[a], part.nbr[b]) and np.array_equal(full.f[a], part.f[b])
     assert np.array_equal(rows_full[kept], rows_part[kept])
     assert np.array_equal(wall_levels(part.start, part.nbr, f, True), level)
+    # a scheme that reaches one support into the walls (no delta term) needs level 1 only
+    one = find_pairs(st.x, st.y, model.h, fluid=f, reach=1)
+    level1 = wall_levels(full.start, full.nbr, f, False)
+    assert np.all(np.diff(one.start)[level1 > 0] > 0)
+    assert np.array_equal(wall_levels(one.start, one.nbr, f, False), level1)
