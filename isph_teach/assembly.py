@@ -30,57 +30,68 @@ from numba import njit, prange
 from .jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 
-@njit(inline="always", **JIT_FLAGS)
-def _hop(i, k, gmx, gmy, gpx, gpy, lap, start, nbr, wx, wy, cx, cy, corrected, delta,
-         renorm, fill, acc, mark, cols, m):
-    """The contributions through particle k (k = i included) to row i."""
-    use1 = corrected[k]
-    if not use1 and delta == 0.0:
-        return m
-    a1x = gmx if use1 else 0.0
-    a1y = gmy if use1 else 0.0
-    # R_k^T G+(i,k)
-    a2x = renorm[k, 0] * gpx + renorm[k, 2] * gpy
-    a2y = renorm[k, 1] * gpx + renorm[k, 3] * gpy
-    offx = a1x - delta * a2x
-    offy = a1y - delta * a2y
-    # the first visit of l in row i makes it a column (acc[l] is already zero: the caller
-    # re-zeroes acc after each row, see _rows_pass); unsigned indices: numba then skips
-    # the negative-index fix-up on each access (measured: this loop 20 -> 15 ms for the
-    # H/dx = 64 dam break, 12k rows)
-    for b in range(np.uint64(start[k]), np.uint64(start[k + 1])):
-        l = np.uint64(nbr[b])
-        if mark[l] != i:
-            cols[m] = l
-            m += 1
-            mark[l] = i
-        if fill:
-            acc[l] += offx * wx[b] + offy * wy[b]
-    if mark[k] != i:
-        cols[m] = k
-        m += 1
-        mark[k] = i
-    if fill:
-        acc[k] += (a1x + delta * a2x) * cx[k] + (a1y + delta * a2y) * cy[k] + delta * lap
-    return m
-
-
 @njit(**JIT_FLAGS)
 def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc, mark,
          cols):
     """Accumulate row i in ``acc`` (dense scratch, all zero on entry); return the number
     of distinct columns (listed in ``cols``). With ``fill`` False only the pattern is
-    built. The caller reads and re-zeroes ``acc`` at those columns."""
+    built. The caller reads and re-zeroes ``acc`` at those columns.
+
+    One flat loop over the middle particle k (the neighbours of i, then k = i itself),
+    with the inner loop over N(k) written out in it: the same sums as a helper function
+    per hop inlined by numba, but that version measured 4x slower (20 against 4.6 ms for
+    the H/dx = 64 dam break, serial)."""
     m = 0
     lap_ii = 0.0
-    for a in range(start[i], start[i + 1]):
-        # off the diagonal G-(i,k) = G+(i,k) = w_ik; L(i,k) = -2 omega_k F_ik
-        m = _hop(i, nbr[a], wx[a], wy[a], wx[a], wy[a], -2.0 * wl[a], start, nbr, wx, wy,
-                 cx, cy, corrected, delta, renorm, fill, acc, mark, cols, m)
-        lap_ii += 2.0 * wl[a]
-    # k = i: G-(i,i) = -C_i, G+(i,i) = +C_i
-    m = _hop(i, i, -cx[i], -cy[i], cx[i], cy[i], lap_ii, start, nbr, wx, wy, cx, cy,
-             corrected, delta, renorm, fill, acc, mark, cols, m)
+    a0 = start[i]
+    na = start[i + 1] - a0
+    for q in range(na + 1):
+        if q < na:
+            # off the diagonal G-(i,k) = G+(i,k) = w_ik; L(i,k) = -2 omega_k F_ik
+            a = a0 + q
+            k = nbr[a]
+            gmx = wx[a]
+            gmy = wy[a]
+            gpx = wx[a]
+            gpy = wy[a]
+            lap = -2.0 * wl[a]
+            lap_ii += 2.0 * wl[a]
+        else:
+            # k = i: G-(i,i) = -C_i, G+(i,i) = +C_i
+            k = i
+            gmx = -cx[i]
+            gmy = -cy[i]
+            gpx = cx[i]
+            gpy = cy[i]
+            lap = lap_ii
+        use1 = corrected[k]
+        if not use1 and delta == 0.0:
+            continue
+        a1x = gmx if use1 else 0.0
+        a1y = gmy if use1 else 0.0
+        # R_k^T G+(i,k)
+        a2x = renorm[k, 0] * gpx + renorm[k, 2] * gpy
+        a2y = renorm[k, 1] * gpx + renorm[k, 3] * gpy
+        offx = a1x - delta * a2x
+        offy = a1y - delta * a2y
+        # the first visit of l in row i makes it a column (acc[l] is already zero: the
+        # caller re-zeroes acc after each row, see _rows_pass); unsigned indices: numba
+        # then skips the negative-index fix-up on each access (measured: this loop 20 ->
+        # 15 ms for the H/dx = 64 dam break, 12k rows)
+        for b in range(np.uint64(start[k]), np.uint64(start[k + 1])):
+            l = np.uint64(nbr[b])
+            if mark[l] != i:
+                cols[m] = l
+                m += 1
+                mark[l] = i
+            if fill:
+                acc[l] += offx * wx[b] + offy * wy[b]
+        if mark[k] != i:
+            cols[m] = k
+            m += 1
+            mark[k] = i
+        if fill:
+            acc[k] += (a1x + delta * a2x) * cx[k] + (a1y + delta * a2y) * cy[k] + delta * lap
     return m
 
 
