@@ -96,13 +96,10 @@ def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc,
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def _pair_weights(start, nbr, rx, ry, f, vol):
-    """Per pair w = omega_j grad W (x, y) and omega_j F; per particle C = sum_j w."""
+def _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl):
+    """Per pair w = omega_j grad W (x, y) and omega_j F, written to wx, wy, wl (at least
+    one entry per pair); per particle C = sum_j w, returned."""
     n = len(start) - 1
-    npair = len(nbr)
-    wx = np.empty(npair)
-    wy = np.empty(npair)
-    wl = np.empty(npair)
     cx = np.zeros(n)
     cy = np.zeros(n)
     for i in prange(n):
@@ -117,7 +114,7 @@ def _pair_weights(start, nbr, rx, ry, f, vol):
             sy += wy[a]
         cx[i] = sx
         cy[i] = sy
-    return wx, wy, wl, cx, cy
+    return cx, cy
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -163,13 +160,19 @@ def _rows_pass(fill, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_r
             lengths[i] = c
 
 
-@njit(**PARALLEL_JIT_FLAGS)
-def _compact(slot, lengths, indptr, indices, data, out_indices, out_data):
+@njit(**JIT_FLAGS)
+def _compact(slot, lengths, indptr, indices, data):
+    """Pack the rows from their slots to ``indptr`` in place: serial and in increasing
+    order, which is safe because indptr[i] <= slot[i] (every row fits its slot)."""
     n = len(lengths)
-    for i in prange(n):
+    for i in range(n):
+        src = slot[i]
+        dst = indptr[i]
+        if src == dst:
+            continue
         for q in range(lengths[i]):
-            out_indices[indptr[i] + q] = indices[slot[i] + q]
-            out_data[indptr[i] + q] = data[slot[i] + q]
+            indices[dst + q] = indices[src + q]
+            data[dst + q] = data[src + q]
 
 
 @njit(**JIT_FLAGS)
@@ -187,7 +190,7 @@ SLACK = 8   # spare entries per row when the previous step's row lengths are the
 
 @njit(**JIT_FLAGS)
 def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, delta, renorm,
-                    wrows, wcols, wvals, nblocks, hint):
+                    wrows, wcols, wvals, nblocks, hint, pair_buf, index_buf, data_buf):
     """CSR (indptr, indices, data) of the full D-G+ system, rows negated (see ppe.py).
 
     ``nblocks``: parallel work items (a few per thread; any value >= 1 gives the same
@@ -196,9 +199,21 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
     hinted length + SLACK, and the slots are then packed; without one (or when a row
     outgrew its slot) the rows are computed twice, to count and to fill. Either way the
     matrix is the same. Indices are int32, as scipy keeps them (the product is
-    memory-bound)."""
+    memory-bound).
+
+    ``pair_buf`` (3 x number of pairs, float64), ``index_buf`` (int32) and ``data_buf``
+    (float64): scratch kept by the caller from one assembly to the next (see
+    :class:`Scratch`), or empty arrays. With a hint and buffers of at least
+    ``sum(hint) + SLACK n`` entries, the returned indices and data are the leading parts of
+    ``index_buf`` and ``data_buf`` (no new memory: a fresh 15 MB a step cost about 5 ms in
+    page faults here, measured at H/dx = 64); otherwise they are new arrays."""
     n = len(start) - 1
-    wx, wy, wl, cx, cy = _pair_weights(start, nbr, rx, ry, f, vol)
+    npair = len(nbr)
+    if pair_buf.shape[0] >= 3 and pair_buf.shape[1] >= npair:
+        wx, wy, wl = pair_buf[0, :npair], pair_buf[1, :npair], pair_buf[2, :npair]
+    else:
+        wx, wy, wl = np.empty(npair), np.empty(npair), np.empty(npair)
+    cx, cy = _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl)
     # wall rows (COO, grouped by row) -> row pointer
     wptr = np.zeros(n + 1, np.int64)
     for q in range(len(wrows)):
@@ -208,8 +223,10 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
     lengths = np.zeros(n, np.int64)
     if len(hint) == n:
         slot = _offsets(hint, SLACK)
-        ind = np.empty(slot[n], np.int32)
-        dat = np.empty(slot[n])
+        if len(index_buf) >= slot[n] and len(data_buf) >= slot[n]:
+            ind, dat = index_buf, data_buf
+        else:
+            ind, dat = np.empty(slot[n], np.int32), np.empty(slot[n])
         _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows,
                    fixed, delta, renorm, wptr, wcols, wvals, slot, lengths, ind, dat)
         fits = True
@@ -219,10 +236,8 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
                 break
         if fits:
             indptr = _offsets(lengths, 0)
-            indices = np.empty(indptr[n], np.int32)
-            data = np.empty(indptr[n])
-            _compact(slot, lengths, indptr, ind, dat, indices, data)
-            return indptr.astype(np.int32), indices, data, lengths
+            _compact(slot, lengths, indptr, ind, dat)
+            return indptr.astype(np.int32), ind[:indptr[n]], dat[:indptr[n]], lengths
     _rows_pass(False, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
                delta, renorm, wptr, wcols, wvals, np.zeros(1, np.int64), lengths,
                np.empty(0, np.int32), np.empty(0))
@@ -232,3 +247,30 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
     _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
                delta, renorm, wptr, wcols, wvals, indptr, lengths, indices, data)
     return indptr.astype(np.int32), indices, data, lengths
+
+
+class Scratch:
+    """Arrays kept from one assembly to the next (by the time loop's ``workspace``),
+    grown by a quarter when too small. A matrix assembled with a Scratch lives in its
+    arrays: it is valid until the next assembly with the same Scratch. Not pickled (a
+    checkpoint restores an empty one)."""
+
+    GROWTH = 1.25
+
+    def __init__(self):
+        self._arrays = {}
+
+    def take(self, name, shape, dtype):
+        """An array of at least ``shape`` (an int or (rows, columns)), uninitialised."""
+        rows, cols = (1, int(shape)) if np.ndim(shape) == 0 else (int(shape[0]), int(shape[1]))
+        a = self._arrays.get(name)
+        if a is None or a.dtype != np.dtype(dtype) or a.shape[0] < rows or a.shape[1] < cols:
+            a = np.empty((rows, int(cols * self.GROWTH) + 64), dtype)
+            self._arrays[name] = a
+        return a if np.ndim(shape) else a[0]
+
+    def __getstate__(self):
+        return {}
+
+    def __setstate__(self, state):
+        self._arrays = {}

@@ -27,7 +27,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
-from .assembly import assemble_dg_csr
+from .assembly import SLACK, assemble_dg_csr
 from .matrices import OperatorMatrices
 from .operators import divergence_minus, renormalisation_matrices
 from .walls import wall_pressure_rows
@@ -46,13 +46,16 @@ class PressureSystem:
 
 
 def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
-             renormalise=False, surface=None, method="direct-numba", hint=None):
+             renormalise=False, surface=None, method="direct-numba", hint=None, scratch=None):
     """Build the system of scheme family ``kind`` ('dg' for D-G+ schemes, 'brookshaw').
 
     ``method``: 'direct-numba' (fast, :mod:`isph_teach.assembly`) or 'products' (sparse
     products of the operator matrices; slow, kept as the readable reference).
     ``hint``: ``row_lengths`` of the previous step's system (saves the numba assembly its
     counting pass; the matrix does not depend on it).
+    ``scratch``: an :class:`isph_teach.assembly.Scratch` kept from step to step; the numba
+    assembly then reuses its memory, and the matrix returned lives in it until the next
+    assembly with the same scratch (the time loop solves it before that).
     """
     n = pairs.n
     # Brookshaw: walls enter through their Neumann rows, not through the divergence
@@ -79,10 +82,17 @@ def assemble(kind, pairs, vol, is_fluid, level, ux, uy, rho, dt, g, delta=0.0,
     if kind == "dg" and method == "direct-numba":
         renorm = renormalisation_matrices(pairs, vol) if use_renorm else _IDENTITY(n)
         hint = np.zeros(0, np.int64) if hint is None else np.asarray(hint, np.int64)
+        if scratch is not None and len(hint) == n:
+            need = int(hint.sum()) + SLACK * n
+            bufs = (scratch.take("pair_weights", (3, len(pairs.nbr)), np.float64),
+                    scratch.take("indices", need, np.int32),
+                    scratch.take("data", need, np.float64))
+        else:
+            bufs = (np.empty((0, 0)), np.empty(0, np.int32), np.empty(0))
         indptr, indices, data, lengths = assemble_dg_csr(
             pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, is_fluid,
             solve_rows, fixed, float(delta), renorm, rows, cols, vals,
-            max(min(n, 4 * numba.get_num_threads()), 1), hint)
+            max(min(n, 4 * numba.get_num_threads()), 1), hint, *bufs)
         A = sp.csr_matrix((data, indices, indptr), shape=(n, n))
     else:
         lengths = None

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import operators as op
+from .assembly import Scratch
 from .linear_solvers import SolverSettings, solve_linear
 from .neighbours import find_pairs
 from .ppe import assemble
@@ -186,7 +187,9 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
                       delta=scheme.delta, renormalise=scheme.renormalise,
                       surface=surface if kind == "brookshaw" else None,
-                      hint=None if workspace is None else workspace.get("row_lengths"))
+                      hint=None if workspace is None else workspace.get("row_lengths"),
+                      scratch=None if workspace is None else workspace.setdefault("scratch",
+                                                                                  Scratch()))
     if workspace is not None:
         workspace["row_lengths"] = system.row_lengths
     if aggregates is None:
@@ -246,7 +249,7 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
     ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
     sums, matrix assembly, shifting) and "ppe_solve". ``workspace``, a dict kept from step
     to step by the caller, lets a step reuse what the last one learnt: the pressure
-    matrix's row lengths (speed only) and the last pressures, for the solver's starting
+    matrix's row lengths and the assembly's memory (speed only), and the last pressures, for the solver's starting
     point (:func:`_initial_guess`; the result then moves within the solver tolerance)."""
     clock = time.perf_counter
     t_start = clock()

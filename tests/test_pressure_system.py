@@ -51,6 +51,30 @@ def test_row_length_hint_changes_nothing_but_speed(tank):
         assert np.array_equal(other.row_lengths, exact.row_lengths)
 
 
+def test_scratch_memory_changes_nothing_and_is_reused(tank):
+    import pickle
+
+    from isph_teach.assembly import Scratch
+    st, pairs, level, ux, uy = tank
+    args = ("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
+    exact = assemble(*args, delta=0.02)
+    scratch = Scratch()
+    # no hint: the scratch is not used (the counting path makes new arrays)
+    first = assemble(*args, delta=0.02, scratch=scratch)
+    assert _identical(first.A, exact.A)
+    hint = first.row_lengths
+    one = assemble(*args, delta=0.02, hint=hint, scratch=scratch)
+    assert _identical(one.A, exact.A)
+    buf = scratch.take("data", 1, np.float64)
+    assert np.shares_memory(one.A.data, buf)
+    # the next assembly with the same scratch writes into the same memory
+    two = assemble(*args, delta=0.0, hint=hint, scratch=scratch)
+    assert np.shares_memory(two.A.data, buf)
+    assert _identical(two.A, assemble(*args, delta=0.0).A)
+    # a checkpoint does not carry the buffers
+    assert pickle.loads(pickle.dumps(scratch))._arrays == {}
+
+
 def test_assembly_does_not_depend_on_the_number_of_threads(tank):
     numba = pytest.importorskip("numba")
     if numba.config.NUMBA_NUM_THREADS < 2:
