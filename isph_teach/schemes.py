@@ -201,38 +201,26 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
 
 
 def _initial_guess(p, dt, workspace):
-    """The solver's starting point: the pressures of the last three steps extrapolated in
-    time to the new one by the quadratic through them (Lagrange weights from the actual
-    step sizes; linear with two steps, just p^n on a first step or without a
-    ``workspace``). For equal steps it is 3 p^n - 3 p^{n-1} + p^{n-2}.
-
-    Measured, mean iterations at rtol 1e-8 from p^n / linear / quadratic extrapolation:
-    delta-isph dambreak H/dx 64 (t = 0.03 s) 22.3 / 19.6 / 17.7, dambreak 32 (0.1 s) - /
-    22.6 / 21.8, hydrostatic 24 (0.5 s) 15.2 / 11.1 / 7.9, spheric2 16 (3 s, through the
-    impact) - / 26.0 / 25.4, elliptical-drop 20 34.9 / 31.8 / 29.1; isph dambreak 32 479 /
-    420 / 380; brookshaw-isph hydrostatic 24 23.2 / 15.7 / 9.6, dambreak 32 - / 34.0 /
-    33.3. In the periodic box it gains nothing (taylor-green 25, delta-isph 30.8 / 31.7 /
-    32.6). Half the linear extrapolation was worse than the full one. The solution is the
-    same to the solver tolerance whatever the start."""
+    """The solver's starting point: p^n extrapolated linearly in time from the last two
+    steps, p^n + (dt / dt_prev) (p^n - p^{n-1}) (just p^n on a first step or without a
+    ``workspace``). Measured, mean iterations against starting from p^n, rtol 1e-8:
+    delta-isph dambreak H/dx 64 22.3 -> 19.5, hydrostatic 24 15.2 -> 11.1, spheric2 16
+    26.1 -> 25.5, elliptical-drop 20 34.9 -> 31.8; isph dambreak 32 479 -> 420;
+    brookshaw-isph hydrostatic 24 23.2 -> 15.7. In the periodic box it gains nothing
+    (taylor-green 25, delta-isph 30.8 -> 31.7, isph 180 -> 175). Half the extrapolation
+    was worse than the full one. A quadratic extrapolation through three steps was tried
+    and reverted: 10-30 % fewer iterations for delta-isph and brookshaw-isph, but on isph's
+    noisy (checkerboard) pressure it amplifies the step-to-step noise, and the dam break
+    at H/dx 16 to 0.3 s then needed 534 iterations a step instead of 138 (225 solver
+    fallbacks instead of 15); the minimum-residual combination of the last three
+    pressures (Fischer 1998) gave 303."""
     if workspace is None:
         return p
-    hist = [h for h in workspace.get("p_hist", []) if len(h[0]) == len(p)]
-    hist = (hist + [(p.copy(), dt)])[-3:]
-    workspace["p_hist"] = hist
-    if len(hist) == 1:
+    prev, dt_prev = workspace.get("p_prev"), workspace.get("dt_prev")
+    workspace["p_prev"], workspace["dt_prev"] = p.copy(), dt
+    if prev is None or len(prev) != len(p):
         return p
-    # times of the stored pressures relative to t^n, each stored with the step taken from it
-    times = [0.0]
-    for _, dt_k in reversed(hist[:-1]):
-        times.insert(0, times[0] - dt_k)
-    guess = np.zeros_like(p)
-    for j, (p_j, _) in enumerate(hist):
-        weight = 1.0
-        for m, t_m in enumerate(times):
-            if m != j:
-                weight *= (dt - t_m) / (times[j] - t_m)
-        guess += weight * p_j
-    return guess
+    return p + (dt / dt_prev) * (p - prev)
 
 
 def solver_settings(scheme, model):

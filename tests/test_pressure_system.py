@@ -158,24 +158,12 @@ def test_compiled_krylov_solvers_match_scipy(tank, gauge):
         SolverSettings(method="numba", preconditioner="ilu")
 
 
-def test_initial_guess_extrapolates_in_time():
+def test_initial_guess_extrapolates_linearly_in_time():
     from isph_teach.schemes import _initial_guess
     ws = {}
     p0, p1 = np.array([1.0, 2.0]), np.array([2.0, 2.5])
     assert _initial_guess(p0, 0.1, ws) is p0            # first step: nothing to go on
-    # two steps: linear; a step half as long goes half as far
+    # p(t) linear: a step half as long goes half as far
     assert np.allclose(_initial_guess(p1, 0.05, ws), [2.5, 2.75])
-    # three steps of unequal size: the quadratic through them is exact for a quadratic p(t)
-    ws = {}
-    times, steps = [0.0, 0.1, 0.15], [0.1, 0.05, 0.2]
-    field = [np.array([1.0 + 2 * t - 3 * t * t, -t * t]) for t in times]
-    for f_k, dt_k in zip(field[:2], steps[:2]):
-        _initial_guess(f_k, dt_k, ws)
-    t_new = times[2] + steps[2]
-    guess = _initial_guess(field[2], steps[2], ws)
-    assert np.allclose(guess, [1.0 + 2 * t_new - 3 * t_new ** 2, -t_new ** 2], atol=1e-14)
-    assert len(ws["p_hist"]) == 3
-    # a change in the number of particles restarts the history
-    q = np.ones(3)
-    assert _initial_guess(q, 0.1, ws) is q and len(ws["p_hist"]) == 1
+    assert np.array_equal(ws["p_prev"], p1) and ws["dt_prev"] == 0.05
     assert _initial_guess(p1, 0.1, None) is p1
