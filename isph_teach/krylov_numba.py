@@ -36,6 +36,29 @@ def _matvec(indptr, indices, data, s, x, out):
 
 
 @njit(**JIT_FLAGS)
+def _matvec_dots(indptr, indices, data, s, x, out, w):
+    """out = (A + s 1 1^T / n) x, and (out . out, out . w) summed in the same pass (the
+    same sums, in the same order, as :func:`_dot` after :func:`_matvec`)."""
+    n = len(indptr) - 1
+    shift = 0.0
+    if s != 0.0:
+        for i in range(n):
+            shift += x[i]
+        shift *= s / n
+    oo = 0.0
+    ow = 0.0
+    for i in range(n):
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            acc += data[k] * x[indices[k]]
+        o = acc + shift
+        out[i] = o
+        oo += o * o
+        ow += o * w[i]
+    return oo, ow
+
+
+@njit(**JIT_FLAGS)
 def _dot(a, b):
     acc = 0.0
     for i in range(len(a)):
@@ -94,38 +117,44 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
 def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
     """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
     place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
-    or omega vanished)."""
+    or omega vanished). The dot products ride along with the passes that produce their
+    vectors (each product with its dots, each update with its norm): 9 passes over the
+    vectors an iteration instead of 17, the same arithmetic."""
     n = len(b)
     v = np.zeros(n)
     p = np.zeros(n)
     t = np.empty(n)
+    sv = np.empty(n)
     phat = np.empty(n)
     shat = np.empty(n)
     rc = np.zeros(cinv.shape[0])
     ec = np.zeros(cinv.shape[0])
     r = _residual(indptr, indices, data, s, b, x, t)
     bnorm = np.sqrt(_dot(b, b))
-    if np.sqrt(_dot(r, r)) <= rtol * bnorm:
+    rr = _dot(r, r)
+    if np.sqrt(rr) <= rtol * bnorm:
         return 0, 0
     rhat = r.copy()
     rho = 1.0
     alpha = 1.0
     omega = 1.0
+    rho_new = rr          # rhat . r, with rhat = r
     for it in range(1, maxiter + 1):
-        rho_new = _dot(rhat, r)
         if rho_new == 0.0:
             return it - 1, 2
         beta = (rho_new / rho) * (alpha / omega)
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
         precondition(inv_diag, agg, cinv, p, phat, rc, ec)
-        _matvec(indptr, indices, data, s, phat, v)
-        rv = _dot(rhat, v)
+        _, rv = _matvec_dots(indptr, indices, data, s, phat, v, rhat)
         if rv == 0.0:
             return it - 1, 2
         alpha = rho_new / rv
-        sv = r - alpha * v
-        sn = np.sqrt(_dot(sv, sv)) / bnorm
+        ss = 0.0
+        for i in range(n):
+            sv[i] = r[i] - alpha * v[i]
+            ss += sv[i] * sv[i]
+        sn = np.sqrt(ss) / bnorm
         if sn <= rtol:
             for i in range(n):
                 x[i] += alpha * phat[i]
@@ -133,16 +162,19 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
             history[it - 1] = sn
             return it, 0
         precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
-        _matvec(indptr, indices, data, s, shat, t)
-        tt = _dot(t, t)
+        tt, tsv = _matvec_dots(indptr, indices, data, s, shat, t, sv)
         if tt == 0.0:
             return it - 1, 2
-        omega = _dot(t, sv) / tt
+        omega = tsv / tt
+        rho = rho_new
+        rr = 0.0
+        rho_new = 0.0
         for i in range(n):
             x[i] += alpha * phat[i] + omega * shat[i]
             r[i] = sv[i] - omega * t[i]
-        rho = rho_new
-        rn = np.sqrt(_dot(r, r)) / bnorm
+            rr += r[i] * r[i]
+            rho_new += rhat[i] * r[i]
+        rn = np.sqrt(rr) / bnorm
         history[it - 1] = rn
         if rn <= rtol:
             return it, 0

@@ -213,7 +213,7 @@ def _initial_guess(p, dt, workspace):
     noisy (checkerboard) pressure it amplifies the step-to-step noise, and the dam break
     at H/dx 16 to 0.3 s then needed 534 iterations a step instead of 138 (225 solver
     fallbacks instead of 15); the minimum-residual combination of the last three
-    pressures (Fischer 1998) gave 303."""
+    pressures (Fischer 1998, Comput. Methods Appl. Mech. Eng. 163, 193) gave 303."""
     if workspace is None:
         return p
     prev, dt_prev = workspace.get("p_prev"), workspace.get("dt_prev")

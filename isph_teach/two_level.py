@@ -102,13 +102,15 @@ def coarse_matrix(indptr, indices, data, agg, nc, s):
 def apply(inv_diag, agg, cinv, r, out, rc, ec):
     """out = inv_diag * r + P cinv P^T r (``rc``, ``ec``: scratch of the coarse size)."""
     n = len(r)
-    for i in range(n):
-        out[i] = inv_diag[i] * r[i]
     nc = len(rc)
     if nc == 0:
+        for i in range(n):
+            out[i] = inv_diag[i] * r[i]
         return
+    # the Jacobi part and the restriction P^T r in one pass
     rc[:] = 0.0
     for i in range(n):
+        out[i] = inv_diag[i] * r[i]
         if agg[i] >= 0:
             rc[agg[i]] += r[i]
     for a in range(nc):
