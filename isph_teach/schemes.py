@@ -248,14 +248,16 @@ def build_pressure_system(state, model, scheme, dt):
 
 
 def advance(state, model, scheme, dt, phases=None, workspace=None):
-    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*, wall levels).
+    """Advance ``state`` by one step of ``dt`` in place; return (StepRecord, pairs at r*,
+    wall levels).
 
     ``scheme`` must be resolved (:meth:`SchemeConfig.resolved`), as :func:`run` does.
     ``phases``, a dict, accumulates seconds spent in "neighbours", "operators" (all SPH
     sums, matrix assembly, shifting) and "ppe_solve". ``workspace``, a dict kept from step
     to step by the caller, lets a step reuse what the last one learnt: the pressure
-    matrix's row lengths and the assembly's memory (speed only), and the last pressures, for the solver's starting
-    point (:func:`_initial_guess`; the result then moves within the solver tolerance)."""
+    matrix's row lengths and the assembly's memory (speed only), and the last pressures,
+    for the solver's starting point (:func:`_initial_guess`; the result then moves within
+    the solver tolerance)."""
     clock = time.perf_counter
     t_start = clock()
     if scheme.shifting is None:
