@@ -76,8 +76,8 @@ def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc,
         offy = a1y - delta * a2y
         # the first visit of l in row i makes it a column (acc[l] is already zero: the
         # caller re-zeroes acc after each row, see _rows_pass); unsigned indices: numba
-        # then skips the negative-index fix-up on each access (measured: this loop 20 ->
-        # 15 ms for the H/dx = 64 dam break, 12k rows)
+        # then skips the negative-index fix-up on each access (measured on the earlier,
+        # per-hop form of this loop: 20 -> 15 ms for the H/dx = 64 dam break)
         for b in range(np.uint64(start[k]), np.uint64(start[k + 1])):
             l = np.uint64(nbr[b])
             if mark[l] != i:
