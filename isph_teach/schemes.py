@@ -4,15 +4,16 @@
 ``delta-isph``      eq. (8) diffusive momentum term (``alpha``) and the implicit delta term in
                     the pressure equation, eqs. (11)-(12) (``delta``).
 ``brookshaw-isph``  the "usual ISPH": Brookshaw Laplacian, p = 0 on detected free-surface
-                    particles, Neumann wall rows, renormalised G- velocity correction and
-                    particle shifting.
+                    particles, Neumann wall rows, the symmetric pressure gradient G+ in the
+                    velocity correction (Shao & Lo 2003; the renormalised G- in a closed box,
+                    where the pressure has no absolute level) and particle shifting.
 
 One step (METHOD-NOTES §3; the Delta t factors missing from the printed eqs. 6 and 8 restored):
 
 1. r* = r^n + dt u^n, neighbours at r*;
 2. u* = u^n + dt (nu L{u^n} + g [+ eq. 8 term]);
 3. solve the pressure system of :mod:`isph_teach.ppe` at r*;
-4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+ or, for Brookshaw, renormalised G-);
+4. u^{n+1} = u* - (dt / rho) G{p}  (fluid only; G = G+, see advance);
 5. r^{n+1} = r* + dt (u^{n+1} - u^n)  (eq. 7), then optional shifting.
 """
 import math
@@ -278,11 +279,22 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
     if model.closed_box:
         p[f] -= p[f].mean()
     state.p[:] = p
-    # 4. velocity correction (eq. 6, with dt), fluid only
-    if kind == "brookshaw":
-        # renormalised G-: on a truncated (free-surface) support plain G- gives about half
-        # the gradient, the surface layer then sinks into the next one and stops being
-        # detected as surface (measured: the hydrostatic tank lost its surface in 0.25 s)
+    # 4. velocity correction (eq. 6, with dt), fluid only. Every scheme uses G+, the
+    # symmetric gradient; for brookshaw-isph that is Shao & Lo's (2003) form. The
+    # renormalised G- used before ran away in violent flows: at a particle just inside the
+    # detected surface, with most neighbours at p = 0, it is a one-sided difference that
+    # pushes the particle into those neighbours, and its pressure then grew about 1.6x a
+    # step (spheric2 H/dx 16: 15 kPa to 1.2 MPa in 15 steps). G+ there is p_i sum_j w_ij,
+    # which pushes it out instead. Measured (brookshaw-isph, spheric2 H/dx 16 and 24 to 5 s
+    # and dambreak 16 to 1 s, each at CFL 0.15 / 0.3 / 0.5): 3 of 9 runs completed with
+    # renormalised G-, 9 of 9 with G+, and spheric2 H/dx 32 to 5 s as well (it failed at
+    # 2.2 s). The price is in the quiet tank: hydrostatic H/dx 24 to 3 s, error 0.0126 ->
+    # 0.0177 and noise 0.0024 -> 0.0081 (rho g H). G+ needs an absolute pressure, which
+    # the free surface (p = 0) gives: off a full support it adds p_i C_i, which depends on
+    # the gauge. In a closed box the gauge is arbitrary (zero mean) and D-G+ is not the
+    # system solved, so brookshaw-isph keeps the gauge-free renormalised G- there
+    # (measured: taylor-green H/dx 50 with G+ ran away at t = 0.107 s).
+    if kind == "brookshaw" and model.closed_box:
         gx, gy = op.gradient_minus(pairs, vol, p)
         L = op.renormalisation_matrices(pairs, vol)
         gx, gy = L[:, 0] * gx + L[:, 1] * gy, L[:, 2] * gx + L[:, 3] * gy

@@ -115,6 +115,19 @@ def test_open_dambreak_tank_failure_says_what_to_try():
     assert "lid=on" in err.value.result.failure
 
 
+def test_brookshaw_survives_the_box_impact_of_spheric2():
+    # with the renormalised G- velocity correction (before G+) this run ran away at
+    # t = 0.524 s: a particle just inside the detected surface, its neighbours mostly at
+    # p = 0, was pushed into them and its pressure grew ~1.6x a step (schemes.advance)
+    r = run("spheric2", "brookshaw-isph", resolution=16, t_end=0.7,
+            timestep=TimeStepRule(cfl=0.15))
+    s = r.summary()
+    assert s["status"] == "completed" and s["ppe_failures"] == 0
+    f = r.state.is_fluid
+    assert float(np.max(np.hypot(r.state.ux[f], r.state.uy[f]))) < 2.0 * math.sqrt(
+        2 * 9.81 * 0.55)
+
+
 def test_dambreak_run_up_jet_stays_in_the_closed_tank():
     # open top, this run fails at t = 0.228 s: the jet is sucked round the far wall's top
     # corner and out of the domain (see the dambreak scene's docstring)
