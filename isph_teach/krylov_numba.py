@@ -19,13 +19,20 @@ from .two_level import apply as precondition
 
 
 @njit(**JIT_FLAGS)
-def _matvec(indptr, indices, data, s, x, out):
-    n = len(indptr) - 1
+def _gauge_shift(s, x):
+    """(s / n) sum(x): the gauge term s 1 1^T x / n of the product (0 without a gauge)."""
     shift = 0.0
     if s != 0.0:
-        for i in range(n):
+        for i in range(len(x)):
             shift += x[i]
-        shift *= s / n
+        shift *= s / len(x)
+    return shift
+
+
+@njit(**JIT_FLAGS)
+def _matvec(indptr, indices, data, s, x, out):
+    n = len(indptr) - 1
+    shift = _gauge_shift(s, x)
     # serial on purpose: the product is memory-bound, and a parallel version measured no
     # faster on the 2-core machine of data/bench (each call would also wake the threads)
     for i in range(n):
@@ -40,11 +47,7 @@ def _matvec_dots(indptr, indices, data, s, x, out, w):
     """out = (A + s 1 1^T / n) x, and (out . out, out . w) summed in the same pass (the
     same sums, in the same order, as :func:`_dot` after :func:`_matvec`)."""
     n = len(indptr) - 1
-    shift = 0.0
-    if s != 0.0:
-        for i in range(n):
-            shift += x[i]
-        shift *= s / n
+    shift = _gauge_shift(s, x)
     oo = 0.0
     ow = 0.0
     for i in range(n):
