@@ -185,12 +185,13 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     level = wall_levels(pairs.start, pairs.nbr, f, scheme.wall_reach == 2) if model.has_walls \
         else np.zeros(state.n, np.int64)
     kind = "brookshaw" if scheme.name == "brookshaw-isph" else "dg"
+    if workspace is not None and "scratch" not in workspace:
+        workspace["scratch"] = Scratch()
     system = assemble(kind, pairs, vol, f, level, ux_s, uy_s, model.rho, dt, model.g,
                       delta=scheme.delta, renormalise=scheme.renormalise,
                       surface=surface if kind == "brookshaw" else None,
                       hint=None if workspace is None else workspace.get("row_lengths"),
-                      scratch=None if workspace is None else workspace.setdefault("scratch",
-                                                                                  Scratch()))
+                      scratch=None if workspace is None else workspace["scratch"])
     if workspace is not None:
         workspace["row_lengths"] = system.row_lengths
     if aggregates is None:
