@@ -15,7 +15,7 @@ $(VENV)/.installed-test: pyproject.toml
 	touch $@
 
 demo: $(VENV)/.installed-test
-	$(PY) -m isph_teach.demo --out demo-output
+	$(PY) -m isph_teach.studies.demo --out demo-output
 
 test: $(VENV)/.installed-test
 	$(PY) -m pytest tests

@@ -23,12 +23,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 # threads sleep between loops unless the user said otherwise.
 _os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
-from .linear_solvers import SolverSettings, solve_linear
 from .scenes import SCENES, make_scene
-from .schemes import SCHEMES, SchemeConfig
-from .simulation import Result, resume, run
-from .timestep import TimeStepRule
+from .schemes import SCHEMES, Scheme, TimeStepRule, make_scheme, register
+from .simulation.loop import resume, run
+from .simulation.result import Result
+from .solvers.linear import SolverSettings, solve_linear
 
-__all__ = ["run", "resume", "Result", "make_scene", "SCENES", "SCHEMES", "SchemeConfig",
-           "SolverSettings", "solve_linear", "TimeStepRule"]
+__all__ = ["run", "resume", "Result", "make_scene", "SCENES", "SCHEMES", "Scheme",
+           "make_scheme", "register", "SolverSettings", "solve_linear", "TimeStepRule"]
 __version__ = "0.1.0"

@@ -7,10 +7,11 @@ import os
 import sys
 import warnings
 
-from .linear_solvers import METHODS, PRECONDITIONERS, SolverSettings
 from .scenes import SCENES
-from .scenes.base import NUMERICS
-from .schemes import SCHEMES
+from .schemes import SCHEMES, make_scheme
+from .schemes.timestep import TimeStepRule
+from .simulation.errors import SimulationError
+from .solvers.linear import METHODS, PRECONDITIONERS, SolverSettings
 
 SUMMARY_KEYS = ("steps", "t_end", "dt_mean", "wall_seconds", "us_per_particle_step",
                 "ppe_iterations_mean", "ppe_iterations_max", "ppe_failures", "pressure_noise",
@@ -126,7 +127,7 @@ def _times(text):
 
 
 def cmd_compare(args):
-    from .compare import COMPARABLE, compare, parse_schemes
+    from .studies.compare import COMPARABLE, compare, parse_schemes
     if args.scene not in COMPARABLE:
         raise UsageError(f"compare supports {', '.join(COMPARABLE)}, got {args.scene!r}")
     try:
@@ -134,7 +135,7 @@ def cmd_compare(args):
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.field_times is None:
-        from .compare import DEFAULT_FIELD_TIMES
+        from .studies.compare import DEFAULT_FIELD_TIMES
         times = [v for v in DEFAULT_FIELD_TIMES if v <= args.t_end] or [args.t_end]
     else:
         times = _times(args.field_times)
@@ -149,7 +150,7 @@ def cmd_compare(args):
     except (ValueError, FileNotFoundError) as exc:
         raise UsageError(str(exc)) from None
     if args.ppe_study:
-        from .ppe_study import write_ppe_study
+        from .studies.pressure_iterations import write_ppe_study
         files += write_ppe_study(results, args.out, rtol=args.rtol)
     for r in results:
         s = r.summary()
@@ -163,7 +164,7 @@ def cmd_compare(args):
 
 def _parse_sets(items, scene_cls):
     out = {}
-    valid = {**scene_cls.PARAMS, **NUMERICS}
+    valid = scene_cls.parameters()
     for item in items:
         if "=" not in item:
             raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
@@ -180,7 +181,7 @@ def cmd_scenes():
     for name, cls in SCENES.items():
         print(f"{name}: {cls.summary}")
         print(f"  resolution = particles per {cls.reference_length}")
-        for key, p in {**cls.PARAMS, **NUMERICS}.items():
+        for key, p in cls.parameters().items():
             default = "auto" if p.default is None else p.default
             print(f"  {key:<14} default {default!s:<10} [{p.unit}]  {p.doc}")
         print()
@@ -188,10 +189,8 @@ def cmd_scenes():
 
 
 def cmd_run(args):
-    from .schemes import SchemeConfig
-    from .simulation import run
-    from .timestep import TimeStepRule
     from .scenes import make_scene
+    from .simulation.loop import run
     if args.scene not in SCENES:
         raise UsageError(f"unknown scene {args.scene!r}; choose one of {', '.join(SCENES)}")
     if args.scheme not in SCHEMES:
@@ -204,9 +203,12 @@ def cmd_run(args):
         shifting = None if args.shifting is None else args.shifting == "on"
         correct = (None if args.shifting_correct_velocity is None
                    else args.shifting_correct_velocity == "on")
-        scheme = SchemeConfig(name=args.scheme, delta=args.delta, alpha=args.alpha,
-                              shifting=shifting, shifting_coefficient=args.shifting_coefficient,
-                              shifting_correct_velocity=correct, solver=solver).resolved(scene)
+        options = dict(shifting=shifting, shifting_coefficient=args.shifting_coefficient,
+                       shifting_correct_velocity=correct, solver=solver)
+        # --delta / --alpha only when given: a scheme without the term has no such option
+        options.update({k: v for k, v in (("delta", args.delta), ("alpha", args.alpha))
+                        if v is not None})
+        scheme = make_scheme(args.scheme, **options).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))
         if args.max_ppe_failures < 1:
@@ -228,12 +230,12 @@ def cmd_run(args):
 
 
 def cmd_resume(args):
-    from .simulation import resume
+    from .simulation.checkpoint import latest_checkpoint
+    from .simulation.loop import resume
     if not os.path.exists(args.path):
         raise UsageError(f"{args.path!r} does not exist; give a run directory written with "
                          f"--checkpoint-every, or one of its checkpoints/*.pkl files")
     try:
-        from .checkpoint import latest_checkpoint
         if os.path.isdir(args.path):
             latest_checkpoint(args.path)
     except FileNotFoundError as exc:
@@ -280,7 +282,6 @@ def main(argv=None):
         print(f"isph-teach: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # a failed run: the summary on disk says "failed"
-        from .errors import SimulationError
         if isinstance(exc, SimulationError):
             saved = getattr(exc, "last_good_snapshot", None)
             where = f"; last good state saved in {saved}" if saved else ""

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from isph_teach.neighbours import find_pairs
+from isph_teach.sph.neighbours import find_pairs
 
 
 @pytest.fixture

@@ -18,7 +18,7 @@ def test_front_series_measures_from_the_wall_with_half_a_spacing():
 
 
 def test_front_errors_zero_on_the_reference_and_grow_with_an_offset():
-    from isph_teach.reference import load_reference
+    from isph_teach.scenes.reference import load_reference
     try:
         _, mm = load_reference("martin-moyce-2.25in")
     except FileNotFoundError:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from isph_teach import run
-from isph_teach.reference import find_reference, front_comparison
+from isph_teach.scenes.reference import find_reference, front_comparison
 
 
 def _have_reference():

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from isph_teach.kernels import KERNELS, kernel_dwdr, kernel_sigma, kernel_w
+from isph_teach.sph.kernels import KERNELS, kernel_dwdr, kernel_sigma, kernel_w
 
 
 def _radial(fun, h, code, n=40001):
@@ -11,7 +11,7 @@ def _radial(fun, h, code, n=40001):
 
 @pytest.mark.parametrize("name", list(KERNELS))
 def test_normalisation_and_derivative(name):
-    code, h = KERNELS[name], 0.7
+    code, h = KERNELS[name].code, 0.7
     r, w = _radial(kernel_w, h, code)
     assert np.trapezoid(w * 2 * np.pi * r, r) == pytest.approx(1.0, abs=1e-8)
     _, dw = _radial(kernel_dwdr, h, code)
@@ -39,6 +39,6 @@ def test_lattice_moments():
 
 
 def test_unknown_kernel_is_a_clear_error():
-    from isph_teach.kernels import kernel_code
+    from isph_teach.sph.kernels import kernel_code
     with pytest.raises(ValueError, match="unknown kernel 'gauss'"):
         kernel_code("gauss")

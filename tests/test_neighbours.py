@@ -1,6 +1,6 @@
 import numpy as np
 
-from isph_teach.neighbours import find_pairs
+from isph_teach.sph.neighbours import find_pairs
 
 
 def _brute(x, y, rc, box=None):
@@ -41,7 +41,7 @@ def test_periodic_search_equals_brute_force_with_minimum_image():
 
 def test_walls_far_from_the_fluid_get_no_list_and_nothing_else_changes():
     from isph_teach.scenes import make_scene
-    from isph_teach.walls import wall_levels
+    from isph_teach.pressure.wall_rows import wall_levels
     sc = make_scene("dambreak", 12)          # a closed tank: the lid is far from the water
     model, st = sc.build(6)
     f = st.is_fluid

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from isph_teach import operators as op
-from isph_teach.matrices import OperatorMatrices
+from isph_teach.sph import operators as op
+from isph_teach.pressure.matrices import OperatorMatrices
 
 
 def test_adjointness_on_a_truncated_disordered_set(random_patch):
@@ -34,7 +34,7 @@ def test_consistency_on_linear_and_constant_fields(random_patch):
     assert np.allclose(gxr[active], 3.0) and np.allclose(gyr[active], -2.0)
     assert np.median(np.abs(gx[inner] - 3.0)) < 0.5   # plain, disordered: approximate
     # plain G- on a regular lattice interior: the lattice second moment (0.974 at h = 1.3 dx)
-    from isph_teach.neighbours import find_pairs
+    from isph_teach.sph.neighbours import find_pairs
     g = np.arange(12) * 0.1
     lx, ly = (a.ravel() for a in np.meshgrid(g, g))
     lp = find_pairs(lx, ly, 0.13)

@@ -2,10 +2,17 @@ import numpy as np
 import pytest
 
 from isph_teach import SolverSettings, solve_linear
-from isph_teach.neighbours import find_pairs
-from isph_teach.ppe import assemble
+from isph_teach.sph.neighbours import find_pairs
+from isph_teach.pressure.system import AdjointPressureEquation, BrookshawPressureEquation
+from isph_teach.pressure.wall_rows import wall_levels
 from isph_teach.scenes import make_scene
-from isph_teach.walls import wall_levels
+
+
+def assemble(kind, *args, delta=0.0, renormalise=False, **options):
+    """The system of equation ``kind`` ('dg': adjoint with delta, 'brookshaw')."""
+    eq = (AdjointPressureEquation(delta=delta, renormalise=renormalise) if kind == "dg"
+          else BrookshawPressureEquation())
+    return eq.assemble(*args, **options)
 
 
 @pytest.fixture
@@ -54,7 +61,7 @@ def test_row_length_hint_changes_nothing_but_speed(tank):
 def test_scratch_memory_changes_nothing_and_is_reused(tank):
     import pickle
 
-    from isph_teach.assembly import Scratch
+    from isph_teach.pressure.assembly import Scratch
     st, pairs, level, ux, uy = tank
     args = ("dg", pairs, st.vol, st.is_fluid, level, ux, uy, 1000.0, 0.01, (0.0, -9.81))
     exact = assemble(*args, delta=0.02)
@@ -159,7 +166,7 @@ def test_compiled_krylov_solvers_match_scipy(tank, gauge):
 
 
 def test_initial_guess_extrapolates_linearly_in_time():
-    from isph_teach.schemes import _initial_guess
+    from isph_teach.schemes.step import initial_guess as _initial_guess
     ws = {}
     p0, p1 = np.array([1.0, 2.0]), np.array([2.0, 2.5])
     assert _initial_guess(p0, 0.1, ws) is p0            # first step: nothing to go on

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from isph_teach import operators as op
-from isph_teach.neighbours import find_pairs
+from isph_teach.sph import operators as op
+from isph_teach.sph.neighbours import find_pairs
 from isph_teach.scenes import make_scene
 
 PROPERTY = settings(max_examples=30, deadline=None, derandomize=True,
@@ -108,5 +108,5 @@ def test_dambreak_scenes_and_probe_positions(res, a, aspect, extra, px, py, gx):
     assert _no_overlap(state, sc.dx)
     assert np.all((state.x[f] > 0) & (state.x[f] < a + 1e-12) & (state.y[f] > 0))
     assert state.n_fluid == round(a / sc.dx) * round(aspect * a / sc.dx)
-    pressure, heights = sc.probes()
+    pressure, heights = sc.probe_locations()
     assert [p[0] for p in pressure] == ["P1"] and [g[0] for g in heights] == ["H1"]

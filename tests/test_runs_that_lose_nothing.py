@@ -9,7 +9,7 @@ import pytest
 
 from isph_teach import resume, run
 from isph_teach.cli import main
-from isph_teach.errors import SimulationError
+from isph_teach.simulation.errors import SimulationError
 
 TIMINGS = {"wall_seconds", "compile_seconds", "us_per_particle_step"}
 
@@ -83,7 +83,7 @@ def test_a_runaway_speed_is_a_failure(monkeypatch):
 
 
 def test_interrupt_writes_what_it_has_and_says_where(tmp_path, monkeypatch):
-    import isph_teach.simulation as sim
+    import isph_teach.simulation.loop as sim
     real, calls = sim.advance, {"n": 0}
 
     def interrupted_midway(state, *a, **k):

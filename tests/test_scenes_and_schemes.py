@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from isph_teach import SCENES, SCHEMES, SchemeConfig, TimeStepRule, make_scene, run
+from isph_teach import SCENES, SCHEMES, TimeStepRule, make_scene, make_scheme, run
 
 SMOKE = {"hydrostatic": (8, 0.05), "dambreak": (8, 0.02), "taylor-green": (16, 0.02),
          "elliptical-drop": (10, 0.0005), "spheric2": (8, 0.05)}
@@ -39,11 +39,15 @@ def test_parameter_errors_name_the_parameter():
     with pytest.raises(ValueError, match="resolution"):
         make_scene("dambreak", 0)
     with pytest.raises(ValueError, match="delta must be"):
-        SchemeConfig(name="delta-isph", delta=-0.1)
-    with pytest.raises(ValueError, match="only applies to delta-isph"):
-        SchemeConfig(name="isph", delta=0.1)
+        make_scheme("delta-isph", delta=-0.1)
+    with pytest.raises(ValueError, match="scheme 'isph' has no delta term.*delta-isph"):
+        make_scheme("isph", delta=0.1)
+    with pytest.raises(ValueError, match="scheme 'isph' has no delta term.*delta-isph"):
+        run("hydrostatic", "isph", resolution=8, t_end=0.01, delta=0.1)
+    with pytest.raises(ValueError, match="unknown option.*foo.*for scheme 'isph'; valid"):
+        make_scheme("isph", foo=1)
     with pytest.raises(ValueError, match="unknown scheme"):
-        SchemeConfig(name="wcsph")
+        make_scheme("wcsph")
     with pytest.raises(ValueError, match="t_end"):
         run("hydrostatic", "isph", resolution=8, t_end=float("nan"))
 
@@ -68,7 +72,7 @@ def test_drop_exact_solution_matches_shipped_table():
 
 
 def test_interrupt_keeps_what_was_computed(monkeypatch):
-    import isph_teach.simulation as sim
+    import isph_teach.simulation.loop as sim
     calls = {"n": 0}
     real = sim.advance
 
@@ -109,7 +113,7 @@ def test_dambreak_lid_is_a_switch():
 
 
 def test_open_dambreak_tank_failure_says_what_to_try():
-    from isph_teach.errors import SimulationError
+    from isph_teach.simulation.errors import SimulationError
     with pytest.raises(SimulationError, match="left the domain.*lid=on") as err:
         run("dambreak", "delta-isph", resolution=16, t_end=0.3, params={"lid": "off"})
     assert "lid=on" in err.value.result.failure

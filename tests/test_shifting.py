@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from isph_teach.neighbours import find_pairs
+from isph_teach.sph.neighbours import find_pairs
 from isph_teach.scenes import make_scene
-from isph_teach.schemes import SchemeConfig
-from isph_teach.shifting import shift_positions
-from isph_teach.state import make_state
+from isph_teach.schemes import make_scheme
+from isph_teach.schemes.shifting import shift_positions
+from isph_teach.sph.state import make_state
 
 
 def _disordered_box(n=20, seed=3):
@@ -48,16 +48,16 @@ def test_velocity_correction_carries_a_linear_field_to_the_new_position(correct)
 def test_shifting_defaults_resolve_from_scheme_then_scene():
     tg = make_scene("taylor-green", 10)
     hydro = make_scene("hydrostatic", 10)
-    d = SchemeConfig("delta-isph").resolved(hydro)
+    d = make_scheme("delta-isph").resolved(hydro)
     assert d.shifting is False
-    b = SchemeConfig("brookshaw-isph").resolved(hydro)
+    b = make_scheme("brookshaw-isph").resolved(hydro)
     assert b.shifting and b.shifting_coefficient == 2.0 and not b.shifting_correct_velocity
-    t = SchemeConfig("delta-isph").resolved(tg)
+    t = make_scheme("delta-isph").resolved(tg)
     assert t.shifting and t.shifting_coefficient == 10.0 and t.shifting_correct_velocity
     # what the user sets is kept
-    off = SchemeConfig("delta-isph", shifting=False).resolved(tg)
+    off = make_scheme("delta-isph", shifting=False).resolved(tg)
     assert off.shifting is False
-    mine = SchemeConfig("delta-isph", shifting_coefficient=3.0).resolved(tg)
+    mine = make_scheme("delta-isph", shifting_coefficient=3.0).resolved(tg)
     assert mine.shifting and mine.shifting_coefficient == 3.0
     with pytest.raises(ValueError, match="shifting_coefficient"):
-        SchemeConfig("delta-isph", shifting_coefficient=-1.0)
+        make_scheme("delta-isph", shifting_coefficient=-1.0)

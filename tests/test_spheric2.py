@@ -9,10 +9,10 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from isph_teach import SolverSettings, make_scene, run, solve_linear
-from isph_teach import spheric2_metrics as sm
+from isph_teach.scenes.spheric2 import metrics as sm
 from isph_teach.cli import main
-from isph_teach.probes import ProbeSet
-from isph_teach.state import make_state
+from isph_teach.simulation.probes import ProbeSet
+from isph_teach.sph.state import make_state
 
 
 @pytest.mark.parametrize("res", [8, 20, 32])
@@ -46,7 +46,7 @@ def test_geometry_box_solid_no_overlap_probes_on_faces(res):
     assert st.y[f].max() == pytest.approx(geo["column_height"] - 0.5 * dx)
     assert st.x[f].min() == pytest.approx(geo["column_x0"] + 0.5 * dx)
     assert abs(geo["column_x0"] - 1.992) <= 0.5 * dx + 1e-12
-    pp, gg = sc.probes()
+    pp, gg = sc.probe_locations()
     assert [p[0] for p in pp] == [f"P{i}" for i in range(1, 9)]
     assert [p[1:] for p in pp[:4]] == [(0.8245, z) for z in (0.021, 0.061, 0.101, 0.141)]
     assert [p[1:] for p in pp[4:]] == [(x, 0.161) for x in (0.8035, 0.7635, 0.7235, 0.6835)]
@@ -67,13 +67,13 @@ def test_probe_on_box_reads_fluid_only_hydrostatic():
     f = ~st0.is_fluid
     st = make_state((X, Y), (0 * X, 0 * X), rho * g * (depth - Y),
                     (st0.x[f], st0.y[f]), np.full(f.sum(), 1e6), dx)
-    out = ProbeSet(*sc.probes()).sample(st, model)
-    for name, px, pz in sc.probes()[0]:
+    out = ProbeSet(*sc.probe_locations()).sample(st, model)
+    for name, px, pz in sc.probe_locations()[0]:
         exact = rho * g * (depth - pz)
         assert abs(out[name] - exact) < 1.5 * rho * g * dx, (name, out[name], exact)
     # dry probe reads 0
     st.y[st.is_fluid] += 10.0
-    assert ProbeSet(*sc.probes()).sample(st, model)["P1"] == 0.0
+    assert ProbeSet(*sc.probe_locations()).sample(st, model)["P1"] == 0.0
 
 
 def test_gauges_read_depth_and_tell_a_droplet_pair_from_the_water():
@@ -87,7 +87,7 @@ def test_gauges_read_depth_and_tell_a_droplet_pair_from_the_water():
     def read(X, Y):
         st = make_state((X, Y), (0 * X, 0 * X), 0 * X, (st0.x[w], st0.y[w]),
                         np.zeros(w.sum()), dx)
-        return ProbeSet(*sc.probes()).sample(st, model)
+        return ProbeSet(*sc.probe_locations()).sample(st, model)
 
     xs = np.arange(1.2 + 0.5 * dx, 1.8, dx)            # around H3 (x = 1.488)
     layer = lambda y0, y1: [a.ravel() for a in np.meshgrid(xs, np.arange(y0 + 0.5 * dx, y1, dx),
@@ -158,7 +158,7 @@ def test_metrics_without_reference_skip_comparison(monkeypatch):
 
 
 def test_reference_lookup_raises_clear_error(monkeypatch, tmp_path):
-    import isph_teach.reference as ref
+    import isph_teach.scenes.reference as ref
     monkeypatch.setattr(ref, "_candidates", lambda d: iter([str(tmp_path)]))
     with pytest.raises(FileNotFoundError, match="spheric_test2.*not found"):
         sm.experiment()
@@ -252,13 +252,13 @@ def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
     assert st.x[f[3]] == pytest.approx(g["tank_x0"] + 0.01) and st.ux[f[3]] == 0.0
     others = np.setdiff1d(np.nonzero(st.is_fluid)[0], f)
     assert np.array_equal(st.x[others], before[0][others])
-    assert sc.after_step(st) == 0 and sc.wall_corrections == 4
+    assert sc.after_step(st) == 0    # the run sums the counts (result.scene_corrections)
 
 
 def test_compare_keeps_a_failed_run(tmp_path, monkeypatch):
-    import isph_teach.simulation as simmod
-    from isph_teach.compare import run_one
-    from isph_teach.errors import SimulationError
+    import isph_teach.simulation.loop as simmod
+    from isph_teach.studies.compare import run_one
+    from isph_teach.simulation.errors import SimulationError
     real, calls = simmod.advance, {"n": 0}
 
     def failing(*a, **k):

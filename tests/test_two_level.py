@@ -5,9 +5,9 @@ import scipy.sparse as sp
 
 from isph_teach import SolverSettings, solve_linear
 from isph_teach.scenes import make_scene
-from isph_teach.schemes import SchemeConfig, build_pressure_system, solver_settings
-from isph_teach.two_level import TwoLevel, cell_aggregates, coarse_matrix
-from isph_teach.walls import wall_layers_needed
+from isph_teach.pressure.wall_rows import wall_layers_needed
+from isph_teach.schemes import build_pressure_system, make_scheme
+from isph_teach.solvers.two_level import TwoLevel, cell_aggregates, coarse_matrix
 
 
 def _build(scene, scheme):
@@ -18,7 +18,7 @@ def _build(scene, scheme):
 def dambreak_system():
     """The delta-isph pressure system of a dam break column at H/dx = 32, just released."""
     scene = make_scene("dambreak", 32)
-    scheme = SchemeConfig("delta-isph").resolved(scene)
+    scheme = make_scheme("delta-isph").resolved(scene)
     model, state = _build(scene, scheme)
     system = build_pressure_system(state, model, scheme, 2e-4)
     return state, model, system
@@ -87,7 +87,7 @@ def test_same_answer_fewer_iterations_than_jacobi(dambreak_system, method):
 
 def test_two_level_in_a_closed_box_respects_the_gauge():
     scene = make_scene("taylor-green", 20)
-    scheme = SchemeConfig("delta-isph").resolved(scene)
+    scheme = make_scheme("delta-isph").resolved(scene)
     model, state = _build(scene, scheme)
     system = build_pressure_system(state, model, scheme, 1e-3)
     sols = [solve_linear(system.A, system.b, aggregates=system.aggregates, mean_gauge=True,
@@ -103,14 +103,14 @@ def test_two_level_in_a_closed_box_respects_the_gauge():
 
 
 def test_auto_preconditioner_rule():
-    walls = _build(make_scene("dambreak", 8), SchemeConfig())[0]
-    box = _build(make_scene("taylor-green", 10), SchemeConfig())[0]
+    walls = _build(make_scene("dambreak", 8), make_scheme("delta-isph"))[0]
+    box = _build(make_scene("taylor-green", 10), make_scheme("delta-isph"))[0]
     for name, model, expected in (("delta-isph", walls, "two-level"),
                                   ("brookshaw-isph", walls, "two-level"),
                                   ("isph", walls, "jacobi"), ("delta-isph", box, "jacobi")):
-        assert solver_settings(SchemeConfig(name), model).preconditioner == expected
-    chosen = SchemeConfig("delta-isph", solver=SolverSettings(preconditioner="jacobi"))
-    assert solver_settings(chosen, walls).preconditioner == "jacobi"
+        assert make_scheme(name).solver_settings(model).preconditioner == expected
+    chosen = make_scheme("delta-isph", solver=SolverSettings(preconditioner="jacobi"))
+    assert chosen.solver_settings(walls).preconditioner == "jacobi"
     with pytest.raises(ValueError, match="aggregates"):
         solve_linear(sp.identity(4, format="csr"), np.ones(4),
                      settings=SolverSettings(preconditioner="two-level"))

@@ -1,6 +1,7 @@
 """Benchmarks and scans: ``python -m isph_teach.bench SUITE`` (also ``isph-teach bench SUITE``).
 
-Suites write a CSV, a PNG and ``machine.json`` under ``data/bench/`` (or ``--out``):
+Suites write a CSV, a PNG and ``machine.json`` under ``runs/bench/`` (or ``--out``; the
+committed results in ``data/bench/`` are refreshed only with ``--out data/bench``):
 
 * ``stability`` — where each scheme stays bounded, scanning CFL, delta, alpha, resolution
   and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);

@@ -8,9 +8,12 @@ SUITES = ("stability", "cost", "ppe", "tradeoff", "peer")
 
 def build_parser():
     p = argparse.ArgumentParser(prog="isph-teach bench",
-                                description="benchmarks and scans; results under data/bench/")
+                                description="benchmarks and scans; results under runs/bench/ "
+                                "(--out data/bench refreshes the committed ones)")
     p.add_argument("suite", choices=SUITES)
-    p.add_argument("--out", default=os.path.join("data", "bench"), help="output directory")
+    p.add_argument("--out", default=os.path.join("runs", "bench"),
+                   help="output directory (default runs/bench; the committed results in "
+                   "data/bench are refreshed only with an explicit --out data/bench)")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes (one single-threaded run each)")
     p.add_argument("--cases", nargs="+", help="subset of cases")

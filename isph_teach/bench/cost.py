@@ -31,8 +31,8 @@ def measure(case, scheme, resolution, threads, rtol=None):
     """One timed run (after a short warm-up run in the same process); ``rtol`` None: the
     default PPE tolerance."""
     import numba
-    from ..linear_solvers import SolverSettings
-    from ..simulation import run
+    from ..solvers.linear import SolverSettings
+    from ..simulation.loop import run
     numba.set_num_threads(threads)
     c = CASES[case]
     solver = SolverSettings() if rtol is None else SolverSettings(rtol=rtol)
@@ -67,8 +67,6 @@ def growth_exponents(rows):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     cases = list(dict.fromkeys(r["case"] for r in rows))
     fig, axes = plt.subplots(1, 2 * len(cases), figsize=(5.5 * len(cases) * 2 / 2, 3.6),
@@ -107,7 +105,7 @@ def plot(rows, path):
 
 def main(args):
     from .machine import describe
-    from ..linear_solvers import SolverSettings
+    from ..solvers.linear import SolverSettings
     from .results import header, write_csv, write_machine
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran

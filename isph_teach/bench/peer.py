@@ -157,7 +157,7 @@ def front_series(t, xmax, x_wall, dx, a=A, g=G):
 
 def front_errors(T, Z, t_max=2.8):
     """(max |relative| vs Martin & Moyce 2.25 in, max |dZ| vs K&O MPS), T <= t_max."""
-    from ..reference import front_comparison
+    from ..scenes.reference import front_comparison
     mm = front_comparison(np.asarray(T), np.asarray(Z), "martin-moyce-2.25in", t_max=t_max)
     mps = front_comparison(np.asarray(T), np.asarray(Z), "koshizuka-oka-mps", t_max=t_max)
     big = lambda v: float(np.max(np.abs(v))) if len(v) else math.nan  # noqa: E731
@@ -222,13 +222,13 @@ def run_ours(rtol, threads, t_end=T_END, repeats=1, cfl=0.3):
 
 def _run_ours(rtol, threads, t_end, cfl=0.3):
     import numba
-    from ..linear_solvers import SolverSettings
-    from ..schemes import SchemeConfig
-    from ..simulation import run
-    from ..timestep import TimeStepRule
+    from ..solvers.linear import SolverSettings
+    from ..schemes import make_scheme
+    from ..simulation.loop import run
+    from ..schemes.timestep import TimeStepRule
     numba.set_num_threads(threads)
     busy = wait_for_quiet(WAIT) if t_end > 0.05 else math.nan
-    scheme = SchemeConfig("delta-isph", solver=SolverSettings(rtol=rtol))
+    scheme = make_scheme("delta-isph", solver=SolverSettings(rtol=rtol))
     t0 = time.perf_counter()
     r = run("dambreak", scheme, resolution=RESOLUTION, params=PARAMS, t_end=t_end,
             timestep=TimeStepRule(cfl=cfl))
@@ -296,10 +296,8 @@ def write_fronts(rows, path):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from ..reference import load_reference
+    from ..scenes.reference import load_reference
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
     for name, mk in (("martin-moyce-2.25in", "ko"), ("koshizuka-oka-experiment", "s"),
                      ("koshizuka-oka-mps", "^")):

@@ -25,8 +25,10 @@ import numpy as np
 CONFIGS = {
     "dambreak-T1.5": dict(scene="dambreak", resolution=32, T=1.5),
 }
-SYSTEMS = {"D-G+": ("isph", {}), "D-G+ +delta": ("delta-isph", {}),
-           "Brookshaw": ("brookshaw-isph", {})}
+def systems():
+    """{label: (scheme name, options)}: every registered scheme's own system."""
+    from ..schemes import SCHEMES
+    return {name: (name, {}) for name in SCHEMES}
 METHODS = ("cg", "bicgstab", "gmres", "numba")
 PRECONDITIONERS = ("jacobi", "two-level", "ilu")
 RTOLS = (1e-4, 1e-6, 1e-8)
@@ -38,7 +40,7 @@ def configuration(name):
     """(state, model, dt) of a named configuration."""
     import math
     from ..scenes import make_scene
-    from ..simulation import run
+    from ..simulation.loop import run
     c = CONFIGS[name]
     scene = make_scene(c["scene"], c["resolution"])
     t = c["T"] / math.sqrt(2 * scene.g / scene.column_width)
@@ -48,12 +50,12 @@ def configuration(name):
 
 def measure(config, repeats=2, methods=METHODS, preconditioners=PRECONDITIONERS,
             rtols=RTOLS, with_pyamg=True):
-    from ..linear_solvers import SolverSettings, solve_linear
-    from ..schemes import SchemeConfig, build_pressure_system
+    from ..solvers.linear import SolverSettings, solve_linear
+    from ..schemes import build_pressure_system, make_scheme
     state, model, dt = configuration(config)
     rows = []
-    for system_name, (scheme, opts) in SYSTEMS.items():
-        sys_ = build_pressure_system(state, model, SchemeConfig(scheme, **opts), dt)
+    for system_name, (scheme, opts) in systems().items():
+        sys_ = build_pressure_system(state, model, make_scheme(scheme, **opts), dt)
         A, b = sys_.A, sys_.b
         for method in methods:
             if method == "cg" and not sys_.symmetric:
@@ -114,8 +116,6 @@ def _pyamg_rows(config, system_name, sys_, rtols, repeats):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     systems = list(dict.fromkeys(r["system"] for r in rows))
     fig, axes = plt.subplots(1, len(systems), figsize=(4.6 * len(systems), 3.8), sharey=True,
@@ -157,7 +157,7 @@ def main(args):
                             "zero initial guess; best of 2 solves"))
     plot(rows, os.path.join(args.out, "ppe.png"))
     write_machine(args.out, machine)
-    for name in SYSTEMS:
+    for name in systems():
         q = [r for r in rows if r["system"] == name and r["rtol"] == 1e-8 and r["converged"]]
         if q:
             best = min(q, key=lambda r: r["seconds"])

@@ -171,8 +171,6 @@ def _zero_position(param):
 
 
 def main(args):
-    import matplotlib
-    matplotlib.use("Agg")
     import json
     from .machine import describe
     from .results import header, write_csv, write_machine

@@ -30,16 +30,16 @@ def run_point(point):
     scheme_options, solver (SolverSettings fields), timestep (TimeStepRule fields),
     max_ppe_failures, snapshot_every, max_speed_factor; any other key (labels such as
     ``case``) is copied to the row untouched."""
-    from ..errors import SimulationError
-    from ..linear_solvers import SolverSettings
-    from ..schemes import SchemeConfig
-    from ..simulation import run
-    from ..timestep import TimeStepRule
+    from ..simulation.errors import SimulationError
+    from ..solvers.linear import SolverSettings
+    from ..schemes import make_scheme
+    from ..simulation.loop import run
+    from ..schemes.timestep import TimeStepRule
     p = dict(point)
     row = dict(point)
     try:
         solver = SolverSettings(**p.pop("solver", {}))
-        scheme = SchemeConfig(name=p.pop("scheme"), solver=solver, **p.pop("scheme_options", {}))
+        scheme = make_scheme(p.pop("scheme"), solver=solver, **p.pop("scheme_options", {}))
         rule = TimeStepRule(**p.pop("timestep", {}))
         t0 = time.perf_counter()
         run_options = {k: p[k] for k in ("max_ppe_failures", "snapshot_every",

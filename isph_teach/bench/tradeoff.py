@@ -10,7 +10,7 @@ for T <= 2.8 (default geometry; note that accurate solvers run ~15 % ahead of th
 experiment, so this error has a floor well above zero); spheric2 (t = 5 s) two cases from
 the same runs, "spheric2 H2" (RMS error of gauge H2 against the experiment over
 [0.2, 4.5] s, metres) and "spheric2 P3" (RMS error of probe P3 over [0.3, 5] s, pascals),
-see :mod:`isph_teach.spheric2_metrics`. A run that fails has no error and is listed with
+see :mod:`isph_teach.scenes.spheric2.metrics`. A run that fails has no error and is listed with
 its status.
 """
 import math
@@ -96,8 +96,6 @@ def pareto(rows):
 
 
 def plot(rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     cases = list(dict.fromkeys(r["case"] for r in rows))
     fig, axes = plt.subplots(1, len(cases), figsize=(4.8 * len(cases), 4.0), squeeze=False)

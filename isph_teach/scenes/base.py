@@ -1,20 +1,51 @@
-"""What every scene shares: declared parameters (with units and allowed ranges), resolution,
-smoothing length and the particle lattice. A scene builds only what it needs."""
+"""The scene contract: every hook a scene offers the time loop, and its declared parameters.
+
+A scene is a subclass of :class:`Scene`. It declares each parameter as a class attribute
+``name = Param(default, unit, doc, lo, hi)`` (read back as ``scene.name``, a plain value),
+implements the three abstract hooks (:meth:`Scene.reference_value`, :meth:`Scene.build`,
+:meth:`Scene.metrics`) and overrides whichever optional hook it needs; each optional hook
+has a do-nothing default here, so the time loop calls every hook of every scene and never
+asks whether a scene has one. A scene builds only what it needs.
+"""
 import json
 import math
-from dataclasses import dataclass
+from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..sph.kernels import get_kernel
 
-@dataclass(frozen=True)
+
 class Param:
-    default: object
-    unit: str
-    doc: str
-    lo: float | None = None       # allowed range for numbers (inclusive), None = open
-    hi: float | None = None
-    kind: str = "float"           # float | bool | probes | gauges
+    """A declared scene parameter: default, unit, one line of doc, allowed range.
+
+    As a class attribute of a :class:`Scene` it is a descriptor: ``scene.depth`` is the
+    value the scene was built with (checked and converted by :meth:`check`); the value
+    cannot be changed afterwards (make a new scene). ``default=None`` means "derived from
+    other parameters" (the scene's docstring for that parameter says how).
+    """
+
+    def __init__(self, default, unit, doc, lo=None, hi=None, kind="float"):
+        self.default, self.unit, self.doc = default, unit, doc
+        self.lo, self.hi = lo, hi      # allowed range for numbers (inclusive), None = open
+        self.kind = kind               # float | bool | probes | gauges
+        self.name = None
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, scene, owner=None):
+        if scene is None:
+            return self
+        return scene._values[self.name]
+
+    def __set__(self, scene, value):
+        raise AttributeError(f"scene parameter {self.name} is fixed when the scene is made; "
+                             f"make a new scene with {self.name}={value!r}")
+
+    def __repr__(self):
+        return (f"Param({self.default!r}, {self.unit!r}, {self.doc!r}, lo={self.lo!r}, "
+                f"hi={self.hi!r}, kind={self.kind!r})")
 
     def check(self, name, value):
         if value is None and self.default is None:
@@ -64,21 +95,25 @@ class Param:
         return out
 
 
-NUMERICS = {
-    "h_factor": Param(1.3, "dx", "smoothing length h / dx", 1.0, 2.0),
-}
+class Scene(ABC):
+    """Base class of every scene: resolution, kernel, smoothing length, declared parameters,
+    and the hooks the time loop calls.
 
-
-class Scene:
-    """Base class. Subclasses set ``name``, ``reference_length`` (text), ``PARAMS`` and
-    implement ``build(wall_layers) -> (Model, State)``, ``metrics(result)``."""
+    Class attributes a subclass sets: ``name`` (registry key), ``summary`` (one line),
+    ``reference_length`` (what ``resolution`` counts particles per), ``snapshot_every``
+    (simulated seconds between snapshots, or None for t_end / 10), ``figures`` (the
+    ``"module:function"`` that draws a run's figures, ``function(result, out_dir) -> paths``,
+    or None; the output layer imports it only when it draws, so a scene never loads
+    matplotlib itself).
+    """
 
     name = "scene"
     summary = ""
     reference_length = ""
-    PARAMS: dict = {}
-    pressure_probes = ()
-    height_gauges = ()
+    snapshot_every = None
+    figures = None
+
+    h_factor = Param(1.3, "dx", "smoothing length h / dx", 1.0, 2.0)
 
     def __init__(self, resolution, kernel="wendland_c2", **params):
         try:
@@ -95,26 +130,35 @@ class Scene:
                 f"resolution {res:g} is outside the supported range 4 ... 2000 particles per "
                 f"{self.reference_length}"
             )
+        get_kernel(kernel)           # an unknown kernel name is an error here, not later
         self.resolution = res
         self.kernel = kernel
-        allowed = {**self.PARAMS, **NUMERICS}
-        unknown = sorted(set(params) - set(allowed))
+        declared = self.parameters()
+        unknown = sorted(set(params) - set(declared))
         if unknown:
             raise ValueError(
                 f"unknown parameter(s) {', '.join(unknown)} for scene {self.name!r}; "
-                f"valid: {', '.join(sorted(allowed))}"
+                f"valid: {', '.join(sorted(declared))}"
             )
-        self.params = {k: p.check(k, params.get(k, p.default)) for k, p in allowed.items()}
+        self._values = {k: p.check(k, params.get(k, p.default)) for k, p in declared.items()}
         self.validate()
 
-    def validate(self):
-        """Checks that involve several parameters (subclasses)."""
+    @classmethod
+    def parameters(cls):
+        """{name: Param} of every declared parameter, the base's ``h_factor`` last."""
+        out = {}
+        for klass in reversed(cls.__mro__):
+            for key, value in vars(klass).items():
+                if isinstance(value, Param):
+                    out.pop(key, None)
+                    out[key] = value
+        h = out.pop("h_factor")
+        out["h_factor"] = h
+        return out
 
-    def __getattr__(self, key):
-        params = self.__dict__.get("params", {})
-        if key in params:
-            return params[key]
-        raise AttributeError(key)
+    def parameter_values(self):
+        """{name: value} the scene was built with."""
+        return dict(self._values)
 
     @property
     def dx(self):
@@ -122,45 +166,49 @@ class Scene:
 
     @property
     def h(self):
-        return self.params["h_factor"] * self.dx
-
-    def reference_value(self):
-        raise NotImplementedError
+        return self.h_factor * self.dx
 
     def resolved_parameters(self):
         return dict(scene=self.name, resolution=self.resolution, kernel=self.kernel,
-                    dx=self.dx, h=self.h, **self.params)
+                    dx=self.dx, h=self.h, **self._values)
+
+    # ---- hooks every scene implements ------------------------------------------------
+    @abstractmethod
+    def reference_value(self):
+        """The reference length in metres (``resolution`` particles span it)."""
+
+    @abstractmethod
+    def build(self, wall_layers):
+        """(Model, State) of the initial configuration, walls ``wall_layers`` deep."""
+
+    @abstractmethod
+    def metrics(self, result):
+        """dict of the scene's numbers for summary.json (errors against its exact or
+        reference answer)."""
+
+    # ---- optional hooks (do-nothing defaults) ----------------------------------------
+    def validate(self):
+        """Checks that involve several parameters (raise ValueError)."""
 
     def step_series(self, state, model):
         """Scene-specific numbers recorded every step (e.g. the surge front)."""
         return {}
 
-    def probes(self):
-        return list(self.pressure_probes), list(self.height_gauges)
+    def probe_locations(self):
+        """(pressure probes [(name, x, y)], height gauges [(name, x)]) to sample each step."""
+        return [], []
+
+    def after_step(self, state):
+        """Called after every step with the state (may change it); returns how many
+        particles it changed (0 by default; summed into the run's ``scene_corrections``)."""
+        return 0
+
+    def recommended_shifting(self):
+        """Particle-shifting settings the scene recommends when the user leaves shifting
+        unset: a dict of shifting, shifting_coefficient, shifting_correct_velocity, or None
+        for the scheme's own default."""
+        return None
 
     def failure_hint(self, message):
         """Scene-specific advice appended to a failed run's error ``message`` (or None)."""
         return None
-
-
-def block(x0, x1, y0, y1, dx):
-    """Lattice points at cell centres of [x0, x1] x [y0, y1], spacing dx."""
-    nx = max(int(round((x1 - x0) / dx)), 1)
-    ny = max(int(round((y1 - y0) / dx)), 1)
-    xs = x0 + dx * (np.arange(nx) + 0.5)
-    ys = y0 + dx * (np.arange(ny) + 0.5)
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    return gx.ravel().copy(), gy.ravel().copy()
-
-
-def tank_walls(x0, x1, y0, top, dx, layers, lid=False):
-    """Floor and two side walls of a tank [x0, x1] above y0, up to ``top``, ``layers`` deep;
-    with ``lid``, also a roof above ``top``."""
-    from ..walls import lattice_walls
-    t = layers * dx
-    xs = [(x0 - t, x1 + t), (x0 - t, x0), (x1, x1 + t)]
-    ys = [(y0 - t, y0), (y0, top), (y0, top)]
-    if lid:
-        xs.append((x0 - t, x1 + t))
-        ys.append((top, top + t))
-    return lattice_walls(xs, ys, dx)

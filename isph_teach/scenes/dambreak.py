@@ -20,30 +20,30 @@ import math
 
 import numpy as np
 
-from ..state import Model, make_state
-from .base import Param, Scene, block, tank_walls
+from ..sph.state import Model, make_state
+from .base import Param, Scene
+from .geometry import block, tank_walls
+from .reference import front_comparison
 
 
 class DamBreakScene(Scene):
     name = "dambreak"
     summary = "collapsing water column; surge front vs Martin & Moyce / Koshizuka & Oka"
     reference_length = "column width a"
-    PARAMS = {
-        "column_width": Param(0.05715, "m", "column width a (Martin & Moyce: 2.25 in)", 1e-3, 1e3),
-        "aspect": Param(2.0, "-", "column height / width (n^2)", 0.1, 10.0),
-        "tank_length": Param(None, "m", "tank length (default 4 a)", 1e-3, 1e4),
-        "tank_height": Param(None, "m", "wall height (default 1.5 x column height)", 1e-3, 1e4),
-        "lid": Param(True, "-", "a roof on the tank at tank_height (off: open top; delta-isph "
-                     "and isph then fail once the run-up jet passes the far wall's top, "
-                     "t = 0.23 s at the default size)", kind="bool"),
-        "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
-        "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
-        "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
-        "probes": Param(None, "m", "pressure probes [[name, x, y], ...] "
-                        "(default: P1 on the far wall at y = 0.1 a)", kind="probes"),
-        "gauges": Param(None, "m", "height gauges [[name, x], ...] (default: H1 at x = 2 a)",
-                        kind="gauges"),
-    }
+    column_width = Param(0.05715, "m", "column width a (Martin & Moyce: 2.25 in)", 1e-3, 1e3)
+    aspect = Param(2.0, "-", "column height / width (n^2)", 0.1, 10.0)
+    tank_length = Param(None, "m", "tank length (default 4 a)", 1e-3, 1e4)
+    tank_height = Param(None, "m", "wall height (default 1.5 x column height)", 1e-3, 1e4)
+    lid = Param(True, "-", "a roof on the tank at tank_height (off: open top; delta-isph "
+                 "and isph then fail once the run-up jet passes the far wall's top, "
+                 "t = 0.23 s at the default size)", kind="bool")
+    rho = Param(1000.0, "kg/m^3", "density", 1e-3, 1e6)
+    nu = Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0)
+    g = Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3)
+    probes = Param(None, "m", "pressure probes [[name, x, y], ...] "
+                    "(default: P1 on the far wall at y = 0.1 a)", kind="probes")
+    gauges = Param(None, "m", "height gauges [[name, x], ...] (default: H1 at x = 2 a)",
+                    kind="gauges")
 
     def reference_value(self):
         return self.column_width
@@ -67,19 +67,19 @@ class DamBreakScene(Scene):
         if self.wall_height < self.column_height:
             raise ValueError(f"tank_height {self.wall_height:g} m is below the column height "
                              f"{self.column_height:g} m")
-        for name, x, y in self.params["probes"] or ():
+        for name, x, y in self.probes or ():
             if not (0.0 <= x <= self.length and 0.0 <= y <= self.wall_height):
                 raise ValueError(f"probe {name} at ({x:g}, {y:g}) m is outside the tank "
                                  f"[0, {self.length:g}] x [0, {self.wall_height:g}] m")
-        for name, x in self.params["gauges"] or ():
+        for name, x in self.gauges or ():
             if not 0.0 <= x <= self.length:
                 raise ValueError(f"gauge {name} at x = {x:g} m is outside the tank "
                                  f"[0, {self.length:g}] m")
 
-    def probes(self):
+    def probe_locations(self):
         a = self.column_width
-        pp = self.params["probes"]
-        gg = self.params["gauges"]
+        pp = self.probes
+        gg = self.gauges
         pp = [("P1", self.length, 0.1 * a)] if pp is None else pp
         gg = [("H1", 2.0 * a)] if gg is None else gg
         return pp, gg
@@ -134,7 +134,6 @@ class DamBreakScene(Scene):
     @staticmethod
     def _reference_fronts(T, Z):
         """Front against K&O's MPS computation and Martin & Moyce (T <= 2.8), if found."""
-        from ..reference import front_comparison
         out = {}
         for key, name, field in (("front_vs_mps_max_abs_dZ", "koshizuka-oka-mps", "difference"),
                                  ("front_vs_martin_moyce_relative",

@@ -8,19 +8,18 @@ p = p0 (1 - x^2/a^2 - y^2/b^2)); p0 = (rho/2) a^2 (A^2 - dA/dt). Solved here by 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..state import Model, make_state
-from .base import Param, Scene, block
+from ..sph.state import Model, make_state
+from .base import Param, Scene
+from .geometry import block
 
 
 class EllipticalDropScene(Scene):
     name = "elliptical-drop"
     summary = "inviscid drop under strain (Monaghan 1994); exact semi-axes from an ODE"
     reference_length = "drop radius R"
-    PARAMS = {
-        "R": Param(1.0, "m", "initial radius", 1e-3, 1e3),
-        "A0": Param(100.0, "1/s", "initial strain rate (u = -A0 x, v = A0 y)", 1e-3, 1e5),
-        "rho": Param(1.0, "kg/m^3", "density", 1e-3, 1e6),
-    }
+    R = Param(1.0, "m", "initial radius", 1e-3, 1e3)
+    A0 = Param(100.0, "1/s", "initial strain rate (u = -A0 x, v = A0 y)", 1e-3, 1e5)
+    rho = Param(1.0, "kg/m^3", "density", 1e-3, 1e6)
 
     def reference_value(self):
         return self.R

@@ -1,21 +1,20 @@
 """Water at rest in a tank: the checkerboard test. Exact answer p = rho g (H - y)."""
 import numpy as np
 
-from ..state import Model, make_state
-from .base import Param, Scene, block, tank_walls
+from ..sph.state import Model, make_state
+from .base import Param, Scene
+from .geometry import block, tank_walls
 
 
 class HydrostaticScene(Scene):
     name = "hydrostatic"
     summary = "water at rest in a tank; exact p = rho g (H - y)"
     reference_length = "water depth H"
-    PARAMS = {
-        "width": Param(1.0, "m", "tank width", 1e-3, 1e3),
-        "depth": Param(1.0, "m", "water depth H", 1e-3, 1e3),
-        "rho": Param(1000.0, "kg/m^3", "density", 1e-3, 1e6),
-        "nu": Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0),
-        "g": Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3),
-    }
+    width = Param(1.0, "m", "tank width", 1e-3, 1e3)
+    depth = Param(1.0, "m", "water depth H", 1e-3, 1e3)
+    rho = Param(1000.0, "kg/m^3", "density", 1e-3, 1e6)
+    nu = Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0)
+    g = Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3)
 
     def reference_value(self):
         return self.depth

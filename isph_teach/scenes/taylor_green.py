@@ -26,25 +26,27 @@ import math
 
 import numpy as np
 
-from ..state import Model, make_state
-from .base import Param, Scene, block
+from ..sph.state import Model, make_state
+from .base import Param, Scene
+from .geometry import block
 
 
 class TaylorGreenScene(Scene):
     name = "taylor-green"
     summary = "periodic decaying vortex; exact max|u| = U exp(-8 pi^2 nu t / L^2)"
     reference_length = "box side L"
-    recommended_shifting = {"shifting": True, "shifting_coefficient": 10.0,
-                            "shifting_correct_velocity": True}
-    PARAMS = {
-        "L": Param(1.0, "m", "box side", 1e-3, 1e3),
-        "U": Param(1.0, "m/s", "velocity amplitude", 1e-6, 1e3),
-        "Re": Param(100.0, "-", "Reynolds number U L / nu (0 would be inviscid)", 0.0, 1e7),
-        "rho": Param(1.0, "kg/m^3", "density", 1e-3, 1e6),
-    }
+    L = Param(1.0, "m", "box side", 1e-3, 1e3)
+    U = Param(1.0, "m/s", "velocity amplitude", 1e-6, 1e3)
+    Re = Param(100.0, "-", "Reynolds number U L / nu (0 would be inviscid)", 0.0, 1e7)
+    rho = Param(1.0, "kg/m^3", "density", 1e-3, 1e6)
 
     def reference_value(self):
         return self.L
+
+    def recommended_shifting(self):
+        """Shifting on, A = 10, velocity Taylor-corrected (see the module docstring)."""
+        return {"shifting": True, "shifting_coefficient": 10.0,
+                "shifting_correct_velocity": True}
 
     @property
     def nu(self):

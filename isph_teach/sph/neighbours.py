@@ -1,0 +1,196 @@
+"""Cell-list neighbour search, returning every pair (i, j) with |r_i - r_j| < support.
+
+The result is a compressed-row (CSR) list: the neighbours of particle ``i`` are
+``nbr[start[i]:start[i+1]]`` (``i`` itself excluded), and for each pair the arrays hold
+``rx, ry`` = components of r_ij = r_i - r_j (minimum image in periodic directions),
+``w`` = W(|r_ij|) and ``f`` = W'(|r_ij|)/|r_ij|, so that grad_i W_ij = f * r_ij.
+"""
+import numpy as np
+from numba import njit, prange
+
+from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from .kernels import SUPPORT_RADIUS, kernel_dwdr, kernel_w
+
+
+class PairList:
+    """Neighbour pairs of one particle configuration (CSR layout, see module docstring)."""
+
+    __slots__ = ("start", "nbr", "rx", "ry", "w", "f", "h", "n")
+
+    def __init__(self, start, nbr, rx, ry, w, f, h):
+        self.start, self.nbr, self.rx, self.ry, self.w, self.f = start, nbr, rx, ry, w, f
+        self.h = h
+        self.n = len(start) - 1
+
+    @property
+    def n_pairs(self):
+        return len(self.nbr)
+
+    def gradient_weights(self):
+        """(grad W)_x and (grad W)_y per pair."""
+        return self.f * self.rx, self.f * self.ry
+
+
+@njit(**JIT_FLAGS)
+def _bin_particles(x, y, x0, y0, cs, nx, ny):
+    n = len(x)
+    cell = np.empty(n, np.int64)
+    count = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        cx = min(max(int((x[i] - x0) / cs), 0), nx - 1)
+        cy = min(max(int((y[i] - y0) / cs), 0), ny - 1)
+        c = cx + nx * cy
+        cell[i] = c
+        count[c + 1] += 1
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    fill = count[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return cell, count, order
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h, code,
+            count_only, start, nbr, rx, ry, w, f, active):
+    """Count (``count_only``) or list the neighbours of every ``active`` particle, sweeping
+    the 3 x 3 cells around it; ``xs, ys`` are the positions in cell order (``x[order]``),
+    so the candidates of a cell are read contiguously. The fill pass also evaluates W and
+    W'/r for each pair."""
+    n = len(x)
+    counts = np.zeros(n, np.int64)
+    rc2 = rc * rc
+    for i in prange(n):
+        if not active[i]:
+            continue
+        ci = cell[i]
+        cx, cy = ci % nx, ci // nx
+        xi = x[i]
+        yi = y[i]
+        k = 0 if count_only else start[i]
+        m = 0
+        for oy in range(-1, 2):
+            ky = cy + oy
+            if ky < 0 or ky >= ny:
+                if not per_y:
+                    continue
+                ky = ky % ny
+            for ox in range(-1, 2):
+                kx = cx + ox
+                if kx < 0 or kx >= nx:
+                    if not per_x:
+                        continue
+                    kx = kx % nx
+                c = kx + nx * ky
+                # unsigned: no negative-index fix-up on xs[s], ys[s], order[s]
+                for s in range(np.uint64(cstart[c]), np.uint64(cstart[c + 1])):
+                    dx = xi - xs[s]
+                    dy = yi - ys[s]
+                    if per_x:
+                        dx -= lx * np.round(dx / lx)
+                    if per_y:
+                        dy -= ly * np.round(dy / ly)
+                    r2 = dx * dx + dy * dy
+                    if r2 < rc2:
+                        j = order[s]
+                        if j == i:
+                            continue
+                        if not count_only:
+                            r = np.sqrt(r2)
+                            nbr[k + m] = j
+                            rx[k + m] = dx
+                            ry[k + m] = dy
+                            w[k + m] = kernel_w(r, h, code)
+                            f[k + m] = kernel_dwdr(r, h, code) / r
+                        m += 1
+        counts[i] = m
+    return counts
+
+
+@njit(**JIT_FLAGS)
+def _near_fluid(cell, fluid, nx, ny, reach):
+    """Particles in a cell at most ``reach`` cells (of size 2h) from a cell with fluid."""
+    has = np.zeros(nx * ny, np.bool_)
+    for i in range(len(cell)):
+        if fluid[i]:
+            has[cell[i]] = True
+    near = np.zeros(nx * ny, np.bool_)
+    for c in range(nx * ny):
+        if has[c]:
+            cx, cy = c % nx, c // nx
+            for ky in range(max(cy - reach, 0), min(cy + reach + 1, ny)):
+                for kx in range(max(cx - reach, 0), min(cx + reach + 1, nx)):
+                    near[kx + nx * ky] = True
+    active = np.empty(len(cell), np.bool_)
+    for i in range(len(cell)):
+        active[i] = fluid[i] or near[cell[i]]
+    return active
+
+
+def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
+    """All pairs closer than the kernel support ``2h``.
+
+    Parameters
+    ----------
+    x, y : float64 arrays of positions.
+    h : smoothing length.
+    periodic : None or ``(x0, x1, y0, y1, per_x, per_y)``; in a periodic direction the box
+        must hold at least three cells of size ``2h``.
+    fluid : optional boolean mask. With it, only fluid particles and particles within
+        ``reach`` supports of the fluid get their own neighbour lists; the others (wall
+        particles far from the water, e.g. a tank's lid) get empty lists, but still appear
+        in the lists of the particles near them. The pressure system reads wall rows up to
+        ``wall_reach`` supports deep (1, or 2 with the delta term; walls.py), so that
+        ``reach`` changes no result.
+    """
+    rc = SUPPORT_RADIUS * h
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    if periodic is None:
+        x0, x1, y0, y1, per_x, per_y = x.min(), x.max(), y.min(), y.max(), False, False
+    else:
+        x0, x1, y0, y1, per_x, per_y = periodic
+        if not per_x:
+            x0, x1 = x.min(), x.max()
+        if not per_y:
+            y0, y1 = y.min(), y.max()
+    lx, ly = x1 - x0, y1 - y0
+    nx = int(lx / rc) if per_x else int(lx / rc) + 1
+    ny = int(ly / rc) if per_y else int(ly / rc) + 1
+    if (per_x and nx < 3) or (per_y and ny < 3):
+        raise ValueError(
+            f"periodic box {lx:g} x {ly:g} is smaller than three kernel supports "
+            f"(3 x {rc:g}); use a finer resolution or a larger box"
+        )
+    if nx * ny > 50_000_000:
+        raise ValueError(
+            f"particles are spread over {lx:g} x {ly:g}, {nx * ny} search cells: "
+            "a particle has probably left the domain"
+        )
+    # cells of size rc; in a periodic direction the last cell absorbs the remainder
+    # (it is wider than rc, which the 3 x 3 cell sweep tolerates).
+    cs = rc
+    cell, cstart, order = _bin_particles(x, y, x0, y0, cs, nx, ny)
+    xs, ys = x[order], y[order]
+    if fluid is None or periodic is not None:
+        active = np.ones(len(x), np.bool_)
+    else:
+        active = _near_fluid(cell, np.asarray(fluid, np.bool_), nx, ny, int(reach))
+    empty_i = np.zeros(0, np.int64)
+    empty_f = np.zeros(0, np.float64)
+    counts = _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
+                     h, kernel_code, True, empty_i, empty_i, empty_f, empty_f, empty_f,
+                     empty_f, active)
+    start = np.zeros(len(x) + 1, np.int64)
+    np.cumsum(counts, out=start[1:])
+    npairs = int(start[-1])
+    nbr = np.empty(npairs, np.int64)
+    rx = np.empty(npairs, np.float64)
+    ry = np.empty(npairs, np.float64)
+    w = np.empty(npairs, np.float64)
+    f = np.empty(npairs, np.float64)
+    _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h,
+            kernel_code, False, start, nbr, rx, ry, w, f, active)
+    return PairList(start, nbr, rx, ry, w, f, h)
