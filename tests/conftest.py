@@ -16,3 +16,13 @@ def random_patch():
     vol = np.full(x.size, dx * dx)
     pairs = find_pairs(x, y, 1.3 * dx)
     return x, y, vol, pairs, rng
+
+
+def reference_or_skip(name):
+    """Path of reference set ``name``, or skip the test with one line saying what is
+    missing and how to point at it."""
+    from isph_teach.scenes.reference import find_reference
+    try:
+        return find_reference(name)
+    except FileNotFoundError as exc:
+        pytest.skip(f"reference data missing: {exc}")

@@ -49,8 +49,11 @@ def test_stop_pool_ends_a_running_worker_at_once():
 
 
 def test_sweep_with_a_local_dask_cluster():
-    distributed = pytest.importorskip("distributed")
-    with distributed.Client(n_workers=1, threads_per_worker=1, processes=False) as client:
+    # a real cluster: a scheduler and one worker process on the loopback interface
+    import distributed
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
         _check(sweep(POINTS, executor=client.get_executor()))
 
 

@@ -19,10 +19,10 @@ def test_front_series_measures_from_the_wall_with_half_a_spacing():
 
 def test_front_errors_zero_on_the_reference_and_grow_with_an_offset():
     from isph_teach.scenes.reference import load_reference
-    try:
-        _, mm = load_reference("martin-moyce-2.25in")
-    except FileNotFoundError:
-        pytest.skip("reference data not found")
+
+    from conftest import reference_or_skip
+    reference_or_skip("martin-moyce-2.25in")
+    _, mm = load_reference("martin-moyce-2.25in")
     T, Z = np.r_[0.0, mm[:, 0]], np.r_[1.0, mm[:, 1]]
     rel, _ = peer.front_errors(T, Z)
     assert rel == pytest.approx(0.0, abs=1e-12)

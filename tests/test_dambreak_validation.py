@@ -7,13 +7,7 @@ import pytest
 from isph_teach import run
 from isph_teach.scenes.reference import find_reference, front_comparison
 
-
-def _have_reference():
-    try:
-        find_reference("koshizuka-oka-mps")
-        return True
-    except FileNotFoundError:
-        return False
+from conftest import reference_or_skip
 
 
 def test_reference_lookup_order_and_errors(tmp_path, monkeypatch):
@@ -29,8 +23,8 @@ def test_reference_lookup_order_and_errors(tmp_path, monkeypatch):
     assert find_reference("koshizuka-oka-mps").startswith(str(env))
 
 
-@pytest.mark.skipif(not _have_reference(), reason="shared/reference not beside the repository")
 def test_front_tracks_koshizuka_oka_mps_at_coarse_resolution():
+    reference_or_skip("koshizuka-oka-mps")
     a, g = 0.146, 9.81
     t_end = 2.8 / math.sqrt(2 * g / a)
     r = run("dambreak", "delta-isph", resolution=16, t_end=t_end,

@@ -165,10 +165,9 @@ def test_reference_lookup_raises_clear_error(monkeypatch, tmp_path):
 
 
 def test_metrics_with_reference_windows_and_lag():
-    try:
-        exp = sm.experiment()
-    except FileNotFoundError:
-        pytest.skip("shared/reference not beside the repository")
+    from conftest import reference_or_skip
+    reference_or_skip("spheric2-experiment")
+    exp = sm.experiment()
     t = np.arange(0.0, 6.0, 1e-3)
     probes = {"t": t}
     for name in sm.PRESSURE + sm.HEIGHT:
@@ -180,7 +179,9 @@ def test_metrics_with_reference_windows_and_lag():
     assert out["H2"]["lag_xcorr"] == pytest.approx(0.04, abs=2e-3)
     assert out["H2"]["arrival_lag"] == pytest.approx(0.04, abs=3e-3)
     assert out["H2"]["rms_error"] < 0.02
-    assert out["P1"]["experiment"]["peak"] == pytest.approx(11239.4)
+    assert out["P1"]["peak_time_lag"] == pytest.approx(0.04, abs=2e-3)
+    assert abs(out["P1"]["peak_relative_to_experiment"]) < 0.05
+    assert "experiment" not in out["P1"]     # no reference numbers in a result
     assert "metrics_note" not in out
 
 

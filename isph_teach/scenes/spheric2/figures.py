@@ -143,9 +143,10 @@ def _save(fig, path, files):
     files.append(os.path.abspath(path))
 
 
-def series_csv(results, name, path, exp=None):
-    """Probe ``name`` of every result on a 1 kHz grid, with the experiment, as CSV (empty
-    after a run's end). A gauge also gets its highest-wet-level reading (``<scheme>_H2_top``)."""
+def series_csv(results, name, path):
+    """Probe ``name`` of every result on a 1 kHz grid as CSV (empty after a run's end); our
+    numbers only, never the experiment's. A gauge also gets its highest-wet-level reading
+    (``<scheme>_H2_top``)."""
     t_end = max(r.probes["t"][-1] for r in results)
     cols = {}
     for r in results:
@@ -155,8 +156,6 @@ def series_csv(results, name, path, exp=None):
             grid, v = resample(r.probes["t"], r.probes[key], 0.0, t_end, RATE)
             v[grid > r.probes["t"][-1] + 1e-9] = np.nan
             cols[f"{r.scheme.name}_{key}"] = v
-    if exp is not None:
-        cols[f"experiment_{name}"] = np.interp(grid, exp[0], exp[1][name])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t_s"] + list(cols))
@@ -211,7 +210,7 @@ def write_comparison(results, out, field_times, prefix="spheric2"):
         ax.set_title(f"{name}: 2D section vs 3D experiment")
         fig.tight_layout()
         _save(fig, p(f"{name}.png"), files)
-        series_csv(results, name, p(f"{name}.csv"), exp)
+        series_csv(results, name, p(f"{name}.csv"))
         files.append(os.path.abspath(p(f"{name}.csv")))
     _save(probes_grid(results, PRESSURE, exp), p("probes_P1-P8.png"), files)
     _save(probes_grid(results, HEIGHT, exp), p("gauges_H1-H4.png"), files)

@@ -198,6 +198,12 @@ def probe_metrics(probes, history=None, reference=None):
                 if windows["lag"] and windows["lag"][1] - windows["lag"][0] > 2 * MAX_LAG:
                     m["lag_xcorr"], m["lag_xcorr_correlation"] = time_lag(
                         t, s, te, se, *windows["lag"])
-            m["experiment"] = e
+            # comparisons only: the experiment's own numbers (e) are not stored, so that no
+            # result file carries reference data
+            if e["peak"]:
+                m["peak_relative_to_experiment"] = m["peak"] / e["peak"] - 1.0
+            m["peak_time_lag"] = m["peak_time"] - e["peak_time"]
+            if windows["noise"] and e["noise_index"] > 0:
+                m["noise_index_over_experiment"] = m["noise_index"] / e["noise_index"]
         out[name] = m
     return out
