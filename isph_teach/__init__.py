@@ -9,18 +9,16 @@ ISPH scheme". Quick start::
 """
 import os as _os
 
-# Our BLAS calls are vector operations inside the Krylov solvers (length = particles). On
-# them a multi-threaded BLAS never pays, and on a busy 2-core machine every call waits for a
-# free core: measured 2.4 ms per dot product of 12k numbers, 5x the whole run time. So the
-# BLAS is single-threaded unless the user said otherwise (this only takes effect when
-# isph_teach is imported before numpy, as in the CLI; numba's own threads are separate).
+# Our BLAS calls are vector operations inside the Krylov solvers (length = particles): on
+# them a multi-threaded BLAS never pays and, on a busy machine, waits for a free core
+# (data/bench/README.md). So the BLAS is single-threaded unless the user said otherwise
+# (this only takes effect when isph_teach is imported before numpy, as in the CLI; numba's
+# own threads are separate).
 for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
 # numba's parallel loops (neighbour search, matrix assembly) run on OpenMP threads, which by
-# default spin after each loop and then slow the serial work in between: measured on the
-# 2-core machine of data/bench, dambreak H/dx = 64, 27.7 us per particle-step with 2
-# spinning threads, 23.0 with OMP_WAIT_POLICY=passive, 22.5 with one thread. So the
-# threads sleep between loops unless the user said otherwise.
+# default spin after each loop and then slow the serial work in between; so the threads
+# sleep between loops unless the user said otherwise.
 _os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 from .scenes import SCENES, make_scene

@@ -52,3 +52,29 @@ def test_bad_input_exits_2_with_one_clear_line(argv, says, tmp_path, capsys):
     assert code == 2
     assert len(err) == 1 and says in err[0], err
     assert not os.path.exists(out)
+
+
+def test_scenes_lists_every_declared_parameter_with_unit_and_default(capsys):
+    from isph_teach import SCENES
+    assert main(["scenes"]) == 0
+    out = capsys.readouterr().out
+    blocks = {b.splitlines()[0].split(":")[0]: b for b in out.strip().split("\n\n")}
+    assert set(blocks) == set(SCENES)
+    for name, cls in SCENES.items():
+        params = cls.parameters()
+        assert "h_factor" in params and len(params) > 1
+        for key, p in params.items():
+            line = next(ln for ln in blocks[name].splitlines() if ln.split()[:1] == [key])
+            default = "auto" if p.default is None else str(p.default)
+            assert f"default {default}" in line and f"[{p.unit}]" in line, line
+
+
+def test_a_scene_parameter_is_a_declared_attribute_and_cannot_be_changed():
+    from isph_teach import make_scene
+    from isph_teach.scenes.hydrostatic import HydrostaticScene
+    sc = make_scene("hydrostatic", 8, depth=0.5)
+    assert sc.depth == 0.5 and HydrostaticScene.depth.unit == "m"
+    with pytest.raises(AttributeError, match="fixed when the scene is made"):
+        sc.depth = 2.0
+    with pytest.raises(AttributeError):
+        sc.colour      # no parameter lookup by name: unknown attributes do not exist

@@ -42,3 +42,21 @@ def test_unknown_kernel_is_a_clear_error():
     from isph_teach.sph.kernels import kernel_code
     with pytest.raises(ValueError, match="unknown kernel 'gauss'"):
         kernel_code("gauss")
+
+
+def test_every_registered_kernel_has_its_compiled_branch_and_others_give_nan():
+    # a kernel added to KERNELS without its branch in kernel_w / kernel_dwdr gives NaN,
+    # never another kernel's values
+    codes = [k.code for k in KERNELS.values()]
+    assert len(set(codes)) == len(codes)
+    for k in KERNELS.values():
+        assert np.isfinite(kernel_w(0.5, 1.0, k.code)) and kernel_w(0.5, 1.0, k.code) > 0
+        assert np.isfinite(kernel_dwdr(0.5, 1.0, k.code))
+    unknown = max(codes) + 1
+    assert np.isnan(kernel_w(0.5, 1.0, unknown)) and np.isnan(kernel_dwdr(0.5, 1.0, unknown))
+
+
+def test_an_unknown_kernel_name_stops_a_scene_at_once():
+    from isph_teach import make_scene
+    with pytest.raises(ValueError, match="unknown kernel 'gauss'"):
+        make_scene("hydrostatic", 8, kernel="gauss")

@@ -5,8 +5,8 @@ operator-matrix entries of :mod:`isph_teach.pressure.matrices` (per pair :math:`
 \omega_j \nabla W_{ij}`, diagonal :math:`\mathbf C_i = \sum_j \mathbf w_{ij}`), the three
 terms are
 
-* :math:`D^-\{M_f G^+\}`: :math:`G^-(i,k)\, m_k\, G^+(k,l)` (m_k = 1 for fluid, the mask
-  of METHOD-NOTES §6);
+* :math:`D^-\{M_f G^+\}`: :math:`G^-(i,k)\, m_k\, G^+(k,l)` (m_k = 1 for fluid, the fluid
+  mask: G+ corrects only the fluid's velocity);
 * the delta term, :math:`-\delta\, G^+(i,k)\, R_k\, G^-(k,l)` (R_k: renormalisation or
   identity) and :math:`+\delta L(i,k)` (Brookshaw L: :math:`-2\omega_k F_{ik}` off the
   diagonal).
@@ -38,9 +38,8 @@ def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc,
     built. The caller reads and re-zeroes ``acc`` at those columns.
 
     One flat loop over the middle particle k (the neighbours of i, then k = i itself),
-    with the inner loop over N(k) written out in it: the same sums as a helper function
-    per hop inlined by numba, but that version measured 4x slower (20 against 4.6 ms for
-    the H/dx = 64 dam break, serial)."""
+    with the inner loop over N(k) written out in it (a helper function per hop, inlined by
+    numba, was 4x slower: data/bench/README.md)."""
     m = 0
     lap_ii = 0.0
     a0 = start[i]
@@ -76,8 +75,7 @@ def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc,
         offy = a1y - delta * a2y
         # the first visit of l in row i makes it a column (acc[l] is already zero: the
         # caller re-zeroes acc after each row, see _rows_pass); unsigned indices: numba
-        # then skips the negative-index fix-up on each access (measured on the earlier,
-        # per-hop form of this loop: 20 -> 15 ms for the H/dx = 64 dam break)
+        # then skips the negative-index fix-up on each access
         for b in range(np.uint64(start[k]), np.uint64(start[k + 1])):
             l = np.uint64(nbr[b])
             if mark[l] != i:
@@ -205,8 +203,8 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
     (float64): scratch kept by the caller from one assembly to the next (see
     :class:`Scratch`), or empty arrays. With a hint and buffers of at least
     ``sum(hint) + SLACK n`` entries, the returned indices and data are the leading parts of
-    ``index_buf`` and ``data_buf`` (no new memory: a fresh 15 MB a step cost about 5 ms in
-    page faults here, measured at H/dx = 64); otherwise they are new arrays."""
+    ``index_buf`` and ``data_buf`` (no new memory, which saves the page faults of a fresh matrix every step); otherwise they
+    are new arrays."""
     n = len(start) - 1
     npair = len(nbr)
     if pair_buf.shape[0] >= 3 and pair_buf.shape[1] >= npair:

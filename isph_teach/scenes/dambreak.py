@@ -105,7 +105,8 @@ class DamBreakScene(Scene):
         """What to try when a run of this scene fails (appended to the error message)."""
         if not self.lid and "left the domain" in message:
             return ("the tank is open (lid off), and the run-up jet was pulled over the top of "
-                    "a wall (see the dambreak scene's docstring); --set lid=on closes the tank")
+                    "a wall (see the dambreak scene's docstring); a lid closes the tank "
+                    "(params={'lid': 'on'} in run(), --set lid=on in the CLI)")
         return None
 
     def front(self, state):

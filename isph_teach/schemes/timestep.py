@@ -1,4 +1,4 @@
-r"""Time-step rule (Violeau & Leroy 2015, J. Comput. Phys. 288; METHOD-NOTES §7).
+r"""Time-step rule (Violeau & Leroy 2015, J. Comput. Phys. 288).
 
 .. math:: \Delta t = \min\left(C_u \frac{\sigma}{U},\; C_\nu \frac{\sigma^2}{\nu},\;
           C_g \sqrt{\sigma / |g|}\right)
@@ -7,7 +7,7 @@ with :math:`\sigma` the kernel standard deviation and :math:`U` the largest of t
 maximum fluid speed, the scene's velocity scale and the pressure velocity
 :math:`\sqrt{\max|p|/\rho}` of eq. (9). The last one matters: a tank at rest has no flow
 speed, yet its pressure modes oscillate with speed :math:`\sqrt{gH}`; with only the gravity
-limit the hydrostatic tank at H/dx = 24 goes unstable within 0.5 s (measured). A term whose physics is absent
+limit the hydrostatic tank at H/dx = 24 goes unstable within 0.5 s. A term whose physics is absent
 (:math:`U = 0`, :math:`\nu = 0`, :math:`g = 0`) imposes no limit.
 """
 import math
@@ -44,6 +44,6 @@ class TimeStepRule:
         if not limits:
             raise ValueError(
                 "nothing sets the time step: no velocity scale, no viscosity, no gravity; "
-                "give a fixed --dt"
+                "give a fixed step (TimeStepRule(dt=...), --dt)"
             )
         return min(limits)

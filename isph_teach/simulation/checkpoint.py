@@ -29,7 +29,7 @@ def latest_checkpoint(run_dir):
     if not files:
         raise FileNotFoundError(
             f"no checkpoint in {run_dir!r} (looked for checkpoints/*.pkl); runs write them "
-            f"only with --checkpoint-every SECONDS")
+            f"only with checkpoint_every= (run()) or --checkpoint-every SECONDS")
     return files[-1]
 
 

@@ -147,7 +147,7 @@ class TimeLoop:
         dt = time_step(state, self.result.model, self.timestep)
         # end exactly at t_end without a sliver of a last step: the pressure that removes
         # the residual divergence scales as rho / dt, so a step of 0.05 dt ends the run
-        # with a 20x pressure error (measured: hydrostatic res 32, error 0.09 instead of
+        # with a 20x pressure error (hydrostatic res 32: error 0.09 instead of
         # 0.015 at t = 1). Less than two steps left: two equal ones.
         left = self.t_end - state.t
         if left <= dt:
@@ -229,7 +229,8 @@ class TimeLoop:
         if self.failures >= self.max_ppe_failures:
             raise PressureSolveFailed(
                 f"the pressure solve failed {self.failures} times (limit max_ppe_failures = "
-                f"{self.max_ppe_failures}); try a smaller time step (--cfl), another "
+                f"{self.max_ppe_failures}); try a smaller time step (TimeStepRule(cfl=...), "
+                f"--cfl), another "
                 f"preconditioner or a larger maxiter", rec.step, rec.t)
         result._record(rec, ctx_pairs, level)
         result._sample_probes(self.probe_set)
@@ -248,7 +249,9 @@ def _check_state(state, model, rec, speed_limit=math.inf):
     if speed > speed_limit:
         raise SimulationError(f"the fluid speed ran away: max |u| = {speed:.3g} m/s, above the "
                               f"bound {speed_limit:.3g} m/s (max_speed_factor times the "
-                              f"scene's velocity scale); try a smaller --cfl or --dt", rec.step,
+                              f"scene's velocity scale); try a smaller CFL number or a fixed step "
+                              f"(TimeStepRule(cfl=...) or TimeStepRule(dt=...); --cfl or --dt)",
+                              rec.step,
                               rec.t)
     x0, x1, y0, y1 = model.domain
     out = f & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))

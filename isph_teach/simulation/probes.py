@@ -1,4 +1,4 @@
-"""Pressure probes and height gauges (METHOD-NOTES §8).
+"""Pressure probes and height gauges.
 
 A pressure probe reports the Shepard average of fluid pressure within one kernel support of
 its point, sum_f p_f W / sum_f W (0, the gauge pressure of air, when no fluid is in range).
@@ -10,7 +10,7 @@ gives two numbers:
   gauge responds to (the length of wire in water), so it is the reading compared with an
   experiment. For water that is continuous from the floor it is the depth; a cloud of
   droplets crossing the line above adds only the little length they cover.
-* ``H_top`` (name + "_top"): the highest level where c >= 0.5 (METHOD-NOTES §8's first
+* ``H_top`` (name + "_top"): the highest level where c >= 0.5 (the usual
   reading). One pair of airborne particles far above the water makes this jump to their
   height: on spheric2's H2 the unstabilised scheme's spray gave 1.29 m in a 1 m tank.
 

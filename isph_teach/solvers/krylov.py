@@ -33,8 +33,8 @@ def _gauge_shift(s, x):
 def _matvec(indptr, indices, data, s, x, out):
     n = len(indptr) - 1
     shift = _gauge_shift(s, x)
-    # serial on purpose: the product is memory-bound, and a parallel version measured no
-    # faster on the 2-core machine of data/bench (each call would also wake the threads)
+    # serial on purpose: the product is memory-bound, and a parallel version was no faster
+    # on a 2-core machine (each call would also wake the threads)
     for i in range(n):
         acc = 0.0
         for k in range(indptr[i], indptr[i + 1]):

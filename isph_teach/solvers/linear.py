@@ -45,17 +45,15 @@ class SolverSettings:
     of each iterate (one more product per iteration).
     preconditioner: ``jacobi``, ``two-level`` (Jacobi plus a coarse correction on cells of
     8 x 8 spacings, :mod:`isph_teach.solvers.two_level`), ``ilu`` (scipy methods only), ``none``,
-    or ``auto``: what the time loop measured to pay (:func:`isph_teach.schemes.advance`
-    picks two-level for delta-isph and brookshaw-isph in a scene with walls, Jacobi
-    otherwise; a bare :func:`solve_linear` call takes two-level when it is given the
-    aggregates, Jacobi when not).
+    or ``auto``: the scheme's choice in a run (:meth:`isph_teach.schemes.Scheme.default_preconditioner`;
+    a bare :func:`solve_linear` call takes two-level when it is given the aggregates,
+    Jacobi when not).
     rtol: relative tolerance on ``||b - A p|| / ||b||``. record_history: keep the residual
     of every iteration. fallback: ``gmres`` (default)
     retries a BiCGSTAB solve that did not converge with GMRES(50) from the same initial guess
     and the same iteration budget, then, if that fails too, with a sparse LU (BiCGSTAB can
-    break down and diverge on the hard systems of an impact: measured on spheric2 at
-    H/dx = 32, relative residual 1e13 after 2000 iterations where GMRES converges in 114,
-    and a later system on which GMRES stagnated); the SolveInfo then reports method
+    break down on the hard systems of an impact, data/bench/README.md); the SolveInfo then
+    reports method
     ``bicgstab+gmres`` (or ``bicgstab+gmres+direct``), the iterations of all attempts and
     the best residual.
     ``none`` keeps the failed result (for counting iterations of one method alone).
@@ -246,7 +244,7 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     n = csr.shape[0]
     # 32-bit indices as scipy keeps them (the product is memory-bound: 4 bytes less per
     # entry), viewed as unsigned: numba then skips the negative-index fix-up on every
-    # x[indices[k]], which measured 1.03 -> 0.52 ms per product (561k entries)
+    # x[indices[k]] (about half the time of a product)
     indptr = csr.indptr.astype(np.int32, copy=False).view(np.uint32)
     indices = csr.indices.astype(np.int32, copy=False).view(np.uint32)
     data = csr.data.astype(np.float64, copy=False)

@@ -10,8 +10,8 @@ This is the additive two-level method with an aggregation coarse space (Nicolaid
 
 Why it pays here: Jacobi removes the rough part of the error in a few iterations, but the
 smooth part (the level of the whole pressure field, the slow tilt of a sloshing column)
-takes a number of iterations that grows with the resolution (measured, dambreak delta-isph:
-25, 45 and 90 BiCGSTAB iterations at H/dx = 16, 32, 64). One coarse unknown per cell
+takes a number of iterations that grows with the resolution (data/bench/README.md). One
+coarse unknown per cell
 represents those smooth modes and removes them exactly, every iteration.
 
 The coarse matrix is small (``max_coarse`` unknowns at most; H grows if needed) and is

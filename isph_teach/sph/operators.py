@@ -1,6 +1,6 @@
 r"""Discrete SPH operators on a :class:`~isph_teach.sph.neighbours.PairList`.
 
-Notation (De Leffe et al., eqs. 4-5, and METHOD-NOTES §2): ``r_ij = r_i - r_j``,
+Notation (De Leffe et al., eqs. 4-5): ``r_ij = r_i - r_j``,
 ``grad W_ij = grad_i W(|r_ij|)`` (it points from i towards j), ``omega_j`` the particle
 volume. All sums run over the neighbours j of i.
 

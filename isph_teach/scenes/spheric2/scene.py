@@ -1,4 +1,4 @@
-"""SPHERIC Test 2 (Kleefsman et al. 2005) as a 2D mid-plane section (METHOD-NOTES §8).
+"""SPHERIC Test 2 (Kleefsman et al. 2005) as a 2D mid-plane section.
 
 A 3.22 m x 1 m tank, open top; a water column x in [1.992, 3.22], 0.55 m deep, against the
 right wall; a box (in 2D a step across the section) x in [0.6635, 0.8245], 0.161 m high, on
