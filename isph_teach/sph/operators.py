@@ -18,7 +18,7 @@ The same operators as sparse matrices are built in :mod:`isph_teach.pressure.mat
 import numpy as np
 from numba import njit, prange
 
-from ..jit import PARALLEL_JIT_FLAGS
+from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -113,6 +113,20 @@ def laplacian_morris(pairs, vol, ux, uy, include=None):
             laplacian_brookshaw(pairs, vol, uy, include))
 
 
+@njit(**JIT_FLAGS)
+def reference_velocity(p_i, p_j, rho):
+    """Eq. (9): u~_ij = sqrt((|p_i| + |p_j|) / (2 rho)), the velocity scale of eq. (8)."""
+    return np.sqrt((abs(p_i) + abs(p_j)) / (2.0 * rho))
+
+
+@njit(**JIT_FLAGS)
+def velocity_projection(dux, duy, rx, ry):
+    """Eq. (10): pi_ij = (u_j - u_i) . r_ji / |r_ij|^2 with (dux, duy) = u_j - u_i and
+    (rx, ry) = r_ij = -r_ji; negative for a pair that separates, positive when it closes."""
+    r2 = rx * rx + ry * ry
+    return -(dux * rx + duy * ry) / r2
+
+
 @njit(**PARALLEL_JIT_FLAGS)
 def _delta_momentum(start, nbr, rx, ry, f, vol, ux, uy, p, rho, alpha_sigma):
     n = len(start) - 1
@@ -123,10 +137,8 @@ def _delta_momentum(start, nbr, rx, ry, f, vol, ux, uy, p, rho, alpha_sigma):
         sy = 0.0
         for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
             j = np.uint64(nbr[k])
-            r2 = rx[k] * rx[k] + ry[k] * ry[k]
-            # pi_ij = (u_j - u_i) . r_ji / |r_ij|^2, with r_ji = -r_ij
-            pij = -((ux[j] - ux[i]) * rx[k] + (uy[j] - uy[i]) * ry[k]) / r2
-            uref = np.sqrt((abs(p[i]) + abs(p[j])) / (2.0 * rho))
+            pij = velocity_projection(ux[j] - ux[i], uy[j] - uy[i], rx[k], ry[k])
+            uref = reference_velocity(p[i], p[j], rho)
             c = vol[j] * uref * pij * f[k]
             sx += c * rx[k]
             sy += c * ry[k]
@@ -136,7 +148,8 @@ def _delta_momentum(start, nbr, rx, ry, f, vol, ux, uy, p, rho, alpha_sigma):
 
 
 def delta_momentum(pairs, vol, ux, uy, p, rho, alpha, sigma):
-    """Diffusive acceleration of delta-ISPH, eq. (8)-(10) (an acceleration: multiply by dt):
+    """Diffusive acceleration of delta-ISPH, eqs. (8)-(10) (an acceleration: multiply by dt),
+    with :func:`reference_velocity` (eq. 9) and :func:`velocity_projection` (eq. 10):
 
     a_i = alpha sigma sum_j omega_j u~_ij pi_ij grad W_ij,
     u~_ij = sqrt((|p_i| + |p_j|) / (2 rho)),  pi_ij = (u_j - u_i) . r_ji / |r_ij|^2.
