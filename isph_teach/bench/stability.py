@@ -1,4 +1,4 @@
-"""Stability scan: where each scheme stays bounded (issue: stability at the extremes).
+"""Stability scan: where each scheme stays bounded, one parameter at a time at its extremes.
 
 One parameter moves at a time away from the defaults (CFL 0.3, delta = alpha = 0.02 for
 delta-isph, the case's resolution and viscosity). A point is **bounded** when the run
