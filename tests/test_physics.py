@@ -25,3 +25,15 @@ def test_runs_are_deterministic():
     a = run("dambreak", "delta-isph", resolution=8, t_end=0.05)
     b = run("dambreak", "delta-isph", resolution=8, t_end=0.05)
     assert np.array_equal(a.state.x, b.state.x) and np.array_equal(a.state.p, b.state.p)
+
+
+def test_taylor_green_decay():
+    # the exact max|u| decays as exp(-8 pi^2 nu t); delta-isph with the scene's recommended
+    # shifting. Broken shifting gives >= 0.058 (no velocity correction) or 0.49 (none); a
+    # noisier solver start 0.027-0.033. The value depends on the solver's starting point and
+    # tolerance (data/bench/README.md), so a legitimate move means updating that README and
+    # this pin, not loosening the first two bounds.
+    s = run("taylor-green", "delta-isph", resolution=50, t_end=1.0).summary()
+    assert s["decay_error"] < 0.025
+    assert s["amplitude_error"] < 0.019
+    assert s["decay_error"] == pytest.approx(0.0210, abs=0.003)

@@ -5,21 +5,12 @@ p = -(rho U^2 / 4) e^{2bt} [cos(4 pi x/L) + cos(4 pi y/L)], b = -8 pi^2 nu / L^2
 nu = U L / Re. The box has no free surface, so the pressure gauge is fixed (zero mean).
 
 Particle shifting is this scene's recommended default (``recommended_shifting``; it applies
-whenever the user leaves ``shifting`` unset). Without it the Lagrangian lattice is torn
-apart by the stagnation-point strain (rate 2 pi U / L): with delta-isph at resolution 50
-the kernel-sum volume changes by -11 % by t = 0.2 and max|u| ends 49 % below the exact
-decay at t = 1 (Xu, Stansby & Laurence 2009 met the same breakdown of unshifted ISPH on
-this flow, which is why they introduced shifting). The recommendation, A = 10 with the Taylor velocity correction, was
-chosen by measurement (delta-isph, resolution 50, t = 1, decay error; ``--cfl`` 0.3 unless
-stated):
-
-* no shifting: 0.49; A = 10 without the velocity correction: 0.058;
-* A = 2 / 4 / 6 / 8 / 10 / 15 / 25 with it: 0.39 / 0.24 / 0.14 / 0.037 / 0.014 / 0.063 / 0.051;
-* A = 10 with it at CFL 0.15 / 0.2 / 0.3 / 0.4: 0.081 / 0.045 / 0.014 / 0.010;
-* A = 10 with it at CFL 0.3, resolution 25 / 50 / 100: 0.054 / 0.014 / 0.018.
-
-It is a known-good point, not a converged method: the error depends on A and on the time
-step (smaller steps mean smaller shifts per step, and the result gets worse), so quote the
+whenever the user leaves ``shifting`` unset): A = 10 with the Taylor velocity correction.
+Without it the Lagrangian lattice is torn apart by the stagnation-point strain (rate
+2 pi U / L), as Xu, Stansby & Laurence (2009) found for unshifted ISPH on this flow. The
+recommendation was chosen by measurement; the sensitivity to A, CFL and resolution is in
+data/bench/README.md. It is a known-good point, not a converged method: the error depends on
+A, on the time step and on the pressure solver's tolerance and starting point, so quote the
 settings with any Taylor-Green number.
 """
 import math
