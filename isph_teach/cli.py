@@ -1,9 +1,9 @@
 """Command line: ``isph-teach run SCENE ...``, ``isph-teach compare SCENE ...``,
 ``isph-teach scenes`` (a thin layer over :func:`isph_teach.run`). Bad input exits with status 2 and one line saying what and why."""
 import argparse
-import json
 import math
 import os
+import signal
 import sys
 import warnings
 
@@ -11,6 +11,7 @@ from .scenes import SCENES
 from .schemes import SCHEMES, make_scheme
 from .schemes.timestep import TimeStepRule
 from .simulation.errors import SimulationError
+from .simulation.run_folder import check_out_dir, check_run_folder, default_run_folder
 from .solvers.linear import METHODS, PRECONDITIONERS, SolverSettings
 
 SUMMARY_KEYS = ("steps", "t_end", "dt_mean", "wall_seconds", "us_per_particle_step",
@@ -81,14 +82,24 @@ def build_parser():
                    help="simulated seconds between snapshots (default t_end/10)")
     r.add_argument("--checkpoint-every", type=_positive("--checkpoint-every"), metavar="SECONDS",
                    help="write a restartable checkpoint every SECONDS of simulated time")
+    r.add_argument("--maxiter", type=int, default=2000,
+                   help="iterations of one pressure solve before it counts as failed")
     r.add_argument("--max-ppe-failures", type=int, default=5,
                    help="stop after this many unconverged pressure solves")
-    r.add_argument("--out", help="output directory (default runs/SCENE-SCHEME-RES)")
+    r.add_argument("--keep-checkpoints", type=int, default=3, metavar="N",
+                   help="keep the newest N checkpoints of the run (default 3)")
+    r.add_argument("--out", help="output folder (default runs/SCENE-SCHEME-RES-DATE-TIME, "
+                   "a new one for every run)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="clear --out first if it holds another run's results (without it "
+                   "such a folder is refused)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     c = sub.add_parser("resume", help="continue a run from its latest checkpoint")
     c.add_argument("path", help="run directory (or one checkpoint file)")
     c.add_argument("--t-end", type=_positive("--t-end"), help="new end time [s] (default: the run's)")
-    c.add_argument("--out", help="output directory (default: the run directory)")
+    c.add_argument("--out", help="output folder (default: the run folder)")
+    c.add_argument("--overwrite", action="store_true",
+                   help="clear --out first if it holds another run's results")
     c.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
     sub.add_parser("scenes", help="list scenes and their parameters")
     sub.add_parser("bench", help="benchmarks and scans (see 'isph-teach bench --help')",
@@ -198,8 +209,10 @@ def cmd_run(args):
     params = _parse_sets(args.set, SCENES[args.scene])
     try:
         scene = make_scene(args.scene, args.resolution, **params)
+        if args.maxiter < 1:
+            raise ValueError(f"--maxiter must be >= 1, got {args.maxiter}")
         solver = SolverSettings(method=args.solver, preconditioner=args.preconditioner,
-                                rtol=args.rtol)
+                                rtol=args.rtol, maxiter=args.maxiter)
         shifting = None if args.shifting is None else args.shifting == "on"
         correct = (None if args.shifting_correct_velocity is None
                    else args.shifting_correct_velocity == "on")
@@ -213,41 +226,51 @@ def cmd_run(args):
             **({"cfl": args.cfl} if args.cfl else {}))
         if args.max_ppe_failures < 1:
             raise ValueError(f"--max-ppe-failures must be >= 1, got {args.max_ppe_failures}")
-    except ValueError as exc:
+        if args.keep_checkpoints < 1:
+            raise ValueError(f"--keep-checkpoints must be >= 1, got {args.keep_checkpoints}")
+        out = (default_run_folder(args.scene, args.scheme, args.resolution)
+               if args.out is None else args.out)
+        check_run_folder(out, overwrite=args.overwrite, where="isph-teach run", name="--out",
+                         flag="--overwrite")
+    except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
-    out = args.out or os.path.join("runs", f"{args.scene}-{args.scheme}-{args.resolution:g}")
     if not args.quiet:
         print(f"running {scene.name} at resolution {scene.resolution:g} under "
               f"{scheme.describe()} to t = {args.t_end:g} s -> {out}", file=sys.stderr)
     with warnings.catch_warnings():
         if args.quiet:
             warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.filterwarnings("ignore", message="run interrupted")   # _report says it
         result = run(scene, scheme, t_end=args.t_end, timestep=rule, out_dir=out,
-                     snapshot_every=args.snapshot_every, progress=not args.quiet,
-                     checkpoint_every=args.checkpoint_every,
+                     overwrite=args.overwrite, snapshot_every=args.snapshot_every,
+                     progress=not args.quiet, checkpoint_every=args.checkpoint_every,
+                     keep_checkpoints=args.keep_checkpoints,
                      max_ppe_failures=args.max_ppe_failures)
     return _report(result)
 
 
 def cmd_resume(args):
-    from .simulation.checkpoint import latest_checkpoint
+    from .simulation.checkpoint import CheckpointError, load_checkpoint
     from .simulation.loop import resume
     if not os.path.exists(args.path):
-        raise UsageError(f"{args.path!r} does not exist; give a run directory written with "
-                         f"--checkpoint-every, or one of its checkpoints/*.pkl files")
+        raise UsageError(f"{args.path!r} does not exist; give a run folder (one written with "
+                         f"--checkpoint-every, or an interrupted one) or one of its "
+                         f"checkpoints/ckpt-*.pkl.gz files")
     try:
-        if os.path.isdir(args.path):
-            latest_checkpoint(args.path)
-    except FileNotFoundError as exc:
+        load_checkpoint(args.path)     # every problem with the checkpoints, before running
+        if args.out is not None:
+            check_out_dir(args.out, where="isph-teach resume", name="--out")
+    except (FileNotFoundError, CheckpointError, ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     with warnings.catch_warnings():
         if args.quiet:
             warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.filterwarnings("ignore", message="run interrupted")
         try:
             result = resume(args.path, t_end=args.t_end, out_dir=args.out,
-                            progress=not args.quiet)
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
+                            overwrite=args.overwrite, progress=not args.quiet)
+        except (ValueError, CheckpointError) as exc:
+            raise UsageError(str(exc).replace("resume(): ", "")) from None
     return _report(result)
 
 
@@ -261,15 +284,39 @@ def _report(result):
             v = s[key]
             print(f"  {key:<22} {v:.4g}" if isinstance(v, float) else f"  {key:<22} {v}")
     print(f"wrote {os.path.join(result.out_dir, 'summary.json')}")
-    return 130 if result.interrupted else 0
+    if result.interrupted:
+        sys.stdout.flush()
+        print(f"isph-teach: interrupted by {result.stop_signal} at t = {result.state.t:.6g} s "
+              f"(step {result.state.step}); results and a checkpoint of that state in "
+              f"{result.out_dir}; continue with: isph-teach resume {result.out_dir}",
+              file=sys.stderr)
+        return 143 if result.stop_signal == "SIGTERM" else 130
+    return 0
 
 
 def main(argv=None):
+    as_program = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["bench"]:
         from .bench.__main__ import main as bench_main
         return bench_main(argv[1:])
     args = build_parser().parse_args(argv)
+    from .simulation.stop_signals import SIGNALS, StopRequest
+    # a signal before or after the time loop ends nothing halfway; as a program, once the
+    # command is done the signals are ignored (SIG_IGN survives the interpreter's own
+    # shutdown, a Python handler does not), so a late Ctrl-C cannot kill it as it exits
+    stop = StopRequest().__enter__()
+    try:
+        return _command(args)
+    finally:
+        if as_program:
+            for s in SIGNALS:
+                signal.signal(s, signal.SIG_IGN)
+        else:
+            stop.__exit__(None, None, None)
+
+
+def _command(args):
     try:
         if args.command == "scenes":
             return cmd_scenes()

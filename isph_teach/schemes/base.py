@@ -68,6 +68,21 @@ def make_scheme(name, **options):
     return cls(**options)
 
 
+_WORDS = {"on": True, "true": True, "yes": True, "1": True,
+          "off": False, "false": False, "no": False, "0": False}
+
+
+def _switch(key, value):
+    """A switch as a bool: True/False, 0/1 or the words on/off (true/false, yes/no)."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int) and value in (0, 1):
+        return bool(value)
+    if isinstance(value, str) and value.strip().lower() in _WORDS:
+        return _WORDS[value.strip().lower()]
+    raise ValueError(f"{key} must be True/False or 'on'/'off', got {value!r}")
+
+
 def schemes_with(coefficient):
     """Names of the registered schemes that have ``coefficient`` ('delta' or 'alpha')."""
     return [n for n, c in SCHEMES.items() if coefficient in c.coefficients]
@@ -115,6 +130,11 @@ class Scheme(ABC):
         return [f.name for f in cls.__dataclass_fields__.values() if f.init]
 
     def __post_init__(self):
+        for key in ("shifting", "shifting_correct_velocity", "renormalise"):
+            v = getattr(self, key)
+            if v is None and key != "renormalise":
+                continue
+            object.__setattr__(self, key, _switch(key, v))
         for key, default in (("delta", self.default_delta), ("alpha", self.default_alpha)):
             v = getattr(self, key)
             has = key in self.coefficients

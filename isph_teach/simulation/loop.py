@@ -1,5 +1,5 @@
 """Running a scene under a scheme: the time loop (:class:`TimeLoop`), :func:`run` and
-:func:`resume`.
+:func:`resume`, and the checks of run()'s arguments.
 
 >>> from isph_teach import run
 >>> result = run("hydrostatic", "delta-isph", resolution=16, t_end=0.5)  # doctest: +SKIP
@@ -17,93 +17,171 @@ from ..scenes import make_scene
 from ..scenes.base import Scene
 from ..schemes import Scheme, advance, make_scheme
 from ..schemes.timestep import TimeStepRule
-from .checkpoint import load_checkpoint, write_checkpoint
+from ..solvers.linear import SolverSettings
+from .checkpoint import KEEP, load_checkpoint, write_checkpoint
 from .diagnostics import interior_kernel_sum
 from .errors import PressureSolveFailed, SimulationError
 from .output import write_run
 from .probes import ProbeSet
 from .result import Result
+from .run_folder import new_run_id, prepare_run_folder
+from .stop_signals import StopRequest
+
+
+RUN_OPTIONS = ("resolution", "t_end", "timestep", "snapshot_every", "out_dir", "overwrite",
+               "progress", "max_ppe_failures", "params", "checkpoint_every", "keep_checkpoints",
+               "max_speed_factor")
 
 
 def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None,
-        snapshot_every=None, out_dir=None, progress=False, max_ppe_failures=5,
-        params=None, checkpoint_every=None, max_speed_factor=10.0, **scheme_options):
+        snapshot_every=None, out_dir=None, overwrite=False, progress=False,
+        max_ppe_failures=5, params=None, checkpoint_every=None, keep_checkpoints=KEEP,
+        max_speed_factor=10.0, **scheme_options):
     """Run ``scene`` (a Scene or a scene name) under ``scheme`` (a Scheme or a name).
 
     Parameters
     ----------
-    resolution : particles per the scene's reference length (needed with a scene name).
+    resolution : particles per the scene's reference length (with a scene name only; a
+        Scene object carries its own).
     t_end : simulated time [s].
-    timestep : TimeStepRule (default: the rule with its default constants).
+    timestep : a TimeStepRule (default: the rule with its default constants); for a fixed
+        step, ``TimeStepRule(dt=...)``.
     snapshot_every : simulated seconds between snapshots (default: the scene's
         ``snapshot_every``, else t_end / 10).
-    out_dir : if given, summary.json, probes.csv, snapshots and parameters are written there.
+    out_dir : if given, the run folder (summary.json, parameters.json, history.csv,
+        probes.csv, snapshots/, checkpoints/). It is checked before anything is computed; a
+        folder holding another run's results is refused unless ``overwrite`` (which clears it
+        first).
     progress : show a progress bar (tqdm) when the run lasts more than two seconds.
-    max_ppe_failures : raise PressureSolveFailed after this many unconverged solves.
-    params : dict of scene parameters (with a scene name).
-    checkpoint_every : simulated seconds between checkpoints (complete restartable states,
-        ``out_dir/checkpoints/NNNNNN.pkl``; needs ``out_dir``); see :func:`resume`.
+    max_ppe_failures : raise PressureSolveFailed after this many unconverged solves (an
+        integer >= 1).
+    params : dict of scene parameters (with a scene name only).
+    checkpoint_every : simulated seconds between checkpoints (complete restartable states in
+        ``out_dir/checkpoints``; needs ``out_dir``); see :func:`resume`. ``keep_checkpoints``:
+        how many of the newest are kept (default 3).
     max_speed_factor : a fluid speed above this many times the scene's velocity scale
         (the larger of its own scale and sqrt(pressure scale / rho)) stops the run.
-    scheme_options : the scheme's options (delta=, alpha=, shifting=,
-        solver=SolverSettings(...), ...; see :class:`isph_teach.schemes.Scheme`).
+    scheme_options : the scheme's options (delta=, alpha=, shifting=True/False or "on"/"off",
+        solver=SolverSettings(...) or a method name, ...; see
+        :class:`isph_teach.schemes.Scheme`).
 
-    Returns a :class:`Result`. A KeyboardInterrupt ends the run early: the result keeps
-    what was computed up to the last completed step (``result.interrupted`` is True) and
-    the outputs are still written. A run that goes wrong (NaN, a particle leaving the
-    domain, a runaway speed, repeated pressure-solve failures) raises SimulationError at
-    the first bad step; the result written to ``out_dir`` then holds the last good state
-    (as its final snapshot) and a summary with ``status = "failed"``.
+    Returns a :class:`Result`. Ctrl-C or SIGTERM (a kernel interrupt in a notebook) ends
+    the run after the current step: the result holds the exact state it stopped at
+    (``result.interrupted`` is True), and with ``out_dir`` the folder gets the outputs, a
+    final snapshot and a checkpoint of that state, from which :func:`resume` continues bit
+    for bit. A run that goes wrong (NaN, a particle leaving the domain, a runaway speed,
+    repeated pressure-solve failures) raises SimulationError at the first bad step; the
+    folder then holds the last good state (as its final snapshot) and a summary with
+    ``status = "failed"``.
     """
-    if not isinstance(scene, Scene):
+    if isinstance(scene, Scene):
+        if resolution is not None or params is not None:
+            raise ValueError("run(): a Scene object carries its own resolution and "
+                             "parameters; give them to make_scene(name, resolution, "
+                             "**params), or pass the scene's name to run()")
+    else:
+        if not isinstance(scene, str):
+            raise TypeError(f"run(): scene must be a scene name or a Scene, got {scene!r}")
         if resolution is None:
-            raise ValueError("give a resolution with a scene name, e.g. resolution=24")
+            raise ValueError("run(): give a resolution with a scene name, e.g. resolution=24")
+        if params is not None and not isinstance(params, dict):
+            raise TypeError(f"run(): params must be a dict of scene parameters, e.g. "
+                            f"params={{'g': 1.0}}, got {params!r}")
         scene = make_scene(scene, resolution, **(params or {}))
-    if not isinstance(scheme, Scheme):
-        scheme = make_scheme(scheme, **scheme_options)
-    elif scheme_options:
-        raise ValueError("give scheme options either in the Scheme object or as keywords of "
-                         "run(), not both")
+    if isinstance(scheme, Scheme):
+        if scheme_options:
+            raise ValueError("run(): give scheme options either in the Scheme object or as "
+                             "keywords of run(), not both")
+    else:
+        if not isinstance(scheme, str):
+            raise TypeError(f"run(): scheme must be a scheme name or a Scheme, got {scheme!r}")
+        scheme = _scheme_from_options(scheme, scheme_options)
     scheme = scheme.resolved(scene)
     _check_positive("t_end", t_end)
-    if int(max_ppe_failures) < 1:
-        raise ValueError(f"max_ppe_failures must be >= 1, got {max_ppe_failures!r}")
+    if isinstance(max_ppe_failures, bool) or not isinstance(max_ppe_failures, int) \
+            or max_ppe_failures < 1:
+        raise ValueError(f"run(): max_ppe_failures must be an integer >= 1, got "
+                         f"{max_ppe_failures!r}")
+    if isinstance(keep_checkpoints, bool) or not isinstance(keep_checkpoints, int) \
+            or keep_checkpoints < 1:
+        raise ValueError(f"run(): keep_checkpoints must be an integer >= 1, got "
+                         f"{keep_checkpoints!r}")
     _check_positive("max_speed_factor", max_speed_factor)
     if snapshot_every is not None:
         _check_positive("snapshot_every", snapshot_every)
+    if timestep is not None and not isinstance(timestep, TimeStepRule):
+        hint = (f" (a fixed step: timestep=TimeStepRule(dt={timestep!r}))"
+                if isinstance(timestep, (int, float)) and not isinstance(timestep, bool) else "")
+        raise TypeError(f"run(): timestep must be a TimeStepRule, got {timestep!r}{hint}")
     if checkpoint_every is not None:
         _check_positive("checkpoint_every", checkpoint_every)
         if out_dir is None:
-            raise ValueError("checkpoint_every needs an out_dir to write the checkpoints to")
+            raise ValueError("run(): checkpoint_every needs an out_dir to write the "
+                             "checkpoints to")
+    run_id = new_run_id()
+    if out_dir is not None:
+        out_dir = prepare_run_folder(out_dir, run_id, {
+            "scene": scene.name, "scheme": scheme.name, "resolution": scene.resolution,
+            "t_end": t_end}, overwrite=bool(overwrite))
     timestep = timestep or TimeStepRule()
     layers = wall_layers_needed(scene.h, scene.dx, scheme.wall_reach)
     model, state = scene.build(layers)
     result = Result(scene, scheme, model, state, t_end)
+    result.run_id = run_id
     result.volume_start = interior_kernel_sum(state, model)
     snapshot_every = snapshot_every or scene.snapshot_every or t_end / 10.0
-    loop = TimeLoop(result, timestep, t_end, snapshot_every,
-                    int(max_ppe_failures), checkpoint_every, max_speed_factor)
+    loop = TimeLoop(result, timestep, t_end, snapshot_every, max_ppe_failures,
+                    checkpoint_every, max_speed_factor, keep_checkpoints)
     result._record(None, None, None)
     result._sample_probes(loop.probe_set)
     result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
     return loop.go(out_dir, progress)
 
 
-def resume(path, *, t_end=None, out_dir=None, progress=False):
-    """Continue a run from a checkpoint written with ``checkpoint_every``.
+def _scheme_from_options(name, options):
+    """The scheme ``name`` from run()'s keyword options, with errors that name run()."""
+    from ..schemes import scheme_class
+    cls = scheme_class(name)
+    valid = cls.option_names()
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise ValueError(f"run() got unknown keyword argument(s) {', '.join(unknown)}; "
+                         f"run() takes {', '.join(RUN_OPTIONS)} and the options of scheme "
+                         f"{name!r}: {', '.join(valid)}")
+    options = dict(options)
+    solver = options.get("solver")
+    if isinstance(solver, str):
+        options["solver"] = SolverSettings(method=solver)
+    elif solver is not None and not isinstance(solver, SolverSettings):
+        raise TypeError(f"run(): solver must be a SolverSettings or a method name such as "
+                        f"'bicgstab', got {solver!r}")
+    return make_scheme(name, **options)
 
-    ``path`` is a checkpoint file or a run directory (its latest checkpoint is used).
-    ``t_end`` may extend the run; ``out_dir`` defaults to the run directory. The result
-    is bit for bit the one the uninterrupted run gives (timings aside).
+
+def resume(path, *, t_end=None, out_dir=None, overwrite=False, progress=False):
+    """Continue a run from its newest intact checkpoint.
+
+    ``path`` is a run folder (its newest intact checkpoint of that folder's run is used; a
+    damaged newer one is skipped with a warning) or one checkpoint file. ``t_end`` may
+    extend the run; ``out_dir`` defaults to the run folder (another folder must not hold
+    another run's results unless ``overwrite``). The result is bit for bit the one the
+    uninterrupted run gives (timings aside).
     """
     loop, run_dir = load_checkpoint(path)
     if t_end is not None:
         _check_positive("t_end", t_end)
         if t_end <= loop.result.state.t:
-            raise ValueError(f"t_end = {t_end:g} s is not after the checkpoint's time "
-                             f"{loop.result.state.t:g} s")
+            raise ValueError(f"resume(): t_end = {t_end:g} s is not after the checkpoint's "
+                             f"time {loop.result.state.t:g} s")
         loop.t_end = t_end
         loop.result.t_end_requested = t_end
+    loop.result.resumes.append([loop.result.state.step, loop.result.state.t])
+    if out_dir is not None:
+        r = loop.result
+        out_dir = prepare_run_folder(out_dir, r.run_id, {
+            "scene": r.scene.name, "scheme": r.scheme.name, "resolution": r.scene.resolution,
+            "t_end": loop.t_end, "resumed_from": run_dir}, overwrite=bool(overwrite),
+            where="resume()")
     return loop.go(out_dir or run_dir, progress)
 
 
@@ -126,7 +204,7 @@ class TimeLoop:
     """The time loop and everything it needs to continue later (a checkpoint pickles it)."""
 
     def __init__(self, result, timestep, t_end, snapshot_every, max_ppe_failures,
-                 checkpoint_every, max_speed_factor):
+                 checkpoint_every, max_speed_factor, keep_checkpoints=KEEP):
         self.result = result
         self.timestep = timestep
         self.t_end = t_end
@@ -136,6 +214,7 @@ class TimeLoop:
         self.failures = 0
         self.checkpoint_every = checkpoint_every
         self.next_checkpoint = checkpoint_every
+        self.keep_checkpoints = keep_checkpoints
         m = result.model
         self.speed_limit = max_speed_factor * max(m.velocity_scale,
                                                   math.sqrt(m.pressure_scale / m.rho))
@@ -156,69 +235,108 @@ class TimeLoop:
             return 0.5 * left
         return dt
 
+    def _clock_in(self):
+        """Add the loop time since the last call to wall_seconds (loading steps excluded)."""
+        now = time.perf_counter()
+        self.result.wall_seconds += now - self._t0 - self._loading
+        self._t0, self._loading = now, 0.0
+
     def go(self, out_dir, progress):
         result = self.result
-        bar = _progress_bar(self.t_end, result.state.t) if progress else None
-        self._compile_now = 0.0
-        t0 = time.perf_counter()
-        good = result.state.copy()
-        try:
-            while result.state.t < self.t_end * (1 - 1e-12):
-                self._one_step(t0)
-                good = result.state.copy()
+        result.interrupted, result.stop_signal = False, None   # a resumed run goes on
+        with StopRequest() as stop:
+            bar = _progress_bar(self.t_end, result.state.t) if progress else None
+            self._t0, self._loading, self._first = time.perf_counter(), 0.0, True
+            good = result.state.copy()
+            try:
+                while result.state.t < self.t_end * (1 - 1e-12) and not stop.requested:
+                    self._one_step()
+                    good = result.state.copy()
+                    if bar is not None:
+                        bar.update(result.history[-1].dt)
+                    if (self.checkpoint_every is not None
+                            and result.state.t >= self.next_checkpoint * (1 - 1e-9)):
+                        self.next_checkpoint += self.checkpoint_every
+                        if result.state.t < self.t_end * (1 - 1e-12) and not stop.requested:
+                            self._clock_in()
+                            write_checkpoint(self, out_dir, self.keep_checkpoints)
+            except KeyboardInterrupt:
+                # only where the signal handlers could not be installed (not the main
+                # thread): the step in progress is dropped
+                result.state = good
+                result.interrupted = True
+                result.stop_signal = "SIGINT"
+            except SimulationError as exc:
+                if isinstance(exc, PressureSolveFailed):
+                    good = result.state.copy()   # that step is finite and recorded
+                self._fail(exc, good, out_dir)
+                raise
+            finally:
                 if bar is not None:
-                    bar.update(result.history[-1].dt)
-                if (self.checkpoint_every is not None
-                        and result.state.t >= self.next_checkpoint * (1 - 1e-9)):
-                    self.next_checkpoint += self.checkpoint_every
-                    if result.state.t < self.t_end * (1 - 1e-12):
-                        write_checkpoint(self, out_dir)
-        except KeyboardInterrupt:
-            result.state = good
-            result.interrupted = True
-            where = f"; outputs in {os.path.abspath(out_dir)}" if out_dir is not None else ""
-            warnings.warn(f"run interrupted at t = {good.t:.4g} s after {len(result.history)} "
-                          f"steps; the result holds what was computed so far{where}",
-                          stacklevel=3)
-        except SimulationError as exc:
-            hint = result.scene.failure_hint(str(exc))
-            if hint:
-                exc.args = (f"{exc}; {hint}",)
-            result.state = good
-            result.failure = str(exc)
-            result.failure_step, result.failure_t = exc.step, exc.t
-            exc.result = result      # what was computed up to the failure, for the caller
-            if not result.snapshots or result.snapshots[-1]["step"] != good.step:
-                result.snapshots.append({k: np.copy(v) for k, v in good.arrays().items()})
-            result.wall_seconds += time.perf_counter() - t0 - self._compile_now
-            result.volume_end = interior_kernel_sum(good, result.model)
+                    bar.close()
+            if stop.requested:
+                result.interrupted = True
+                result.stop_signal = stop.name
+            self._clock_in()
+            result.volume_end = interior_kernel_sum(result.state, result.model)
+            if result.interrupted:
+                self._keep_stopping_state(out_dir)
             if out_dir is not None:
                 write_run(result, out_dir)
-                exc.last_good_snapshot = os.path.join(result.out_dir, "snapshots",
-                                                      f"{good.step:06d}.npz")
-            raise
-        finally:
-            if bar is not None:
-                bar.close()
-        result.wall_seconds += time.perf_counter() - t0 - self._compile_now
-        result.volume_end = interior_kernel_sum(result.state, result.model)
-        if out_dir is not None:
-            write_run(result, out_dir)
+        if result.interrupted:
+            where = (f"; results and a checkpoint of this state in {result.out_dir}"
+                     if out_dir is not None else "")
+            warnings.warn(f"run interrupted ({result.stop_signal}) at t = {result.state.t:.4g} "
+                          f"s after {len(result.history)} steps; the result holds the state "
+                          f"it stopped at{where}", stacklevel=3)
         return result
 
-    def _one_step(self, t0):
+    def _keep_stopping_state(self, out_dir):
+        """A final snapshot and (with a folder) a checkpoint of the exact stopping state."""
+        result = self.result
+        if not result.snapshots or result.snapshots[-1]["step"] != result.state.step:
+            result.snapshots.append({k: np.copy(v) for k, v in result.state.arrays().items()})
+        if out_dir is not None:
+            write_checkpoint(self, out_dir, self.keep_checkpoints)
+
+    def _fail(self, exc, good, out_dir):
+        result = self.result
+        hint = result.scene.failure_hint(str(exc))
+        if hint:
+            exc.args = (f"{exc}; {hint}",)
+        result.state = good
+        result.failure = str(exc)
+        result.failure_step, result.failure_t = exc.step, exc.t
+        exc.result = result      # what was computed up to the failure, for the caller
+        if not result.snapshots or result.snapshots[-1]["step"] != good.step:
+            result.snapshots.append({k: np.copy(v) for k, v in good.arrays().items()})
+        self._clock_in()
+        result.volume_end = interior_kernel_sum(good, result.model)
+        if out_dir is not None:
+            write_run(result, out_dir)
+            exc.last_good_snapshot = os.path.join(result.out_dir, "snapshots",
+                                                  f"{good.step:06d}.npz")
+
+    def _one_step(self):
         result = self.result
         state, model = result.state, result.model
         dt = self._dt()
         step_start = time.perf_counter()
+        phases = dict(result.phase_seconds) if self._first else None
         rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds,
-                                     self.workspace)
+                                        self.workspace)
         result.scene_corrections += result.scene.after_step(state)
-        if len(result.history) == 0:
-            result.phase_seconds.clear()     # the compile step counts in neither
-            # the first step pays numba's compilation (from cache: loading)
-            result.compile_seconds = time.perf_counter() - step_start
-            self._compile_now = result.compile_seconds
+        if self._first:
+            # the first step of a run (or of a resumed run) pays numba's compilation or the
+            # loading of its cache: it counts in neither the loop time nor the phases
+            self._first = False
+            result.phase_seconds.clear()
+            result.phase_seconds.update(phases)
+            took = time.perf_counter() - step_start
+            result.compile_seconds += took
+            self._loading += took
+        else:
+            result.timed_steps += 1
         if not rec.ppe_converged:
             self.failures += 1
             warnings.warn(
@@ -226,14 +344,15 @@ class TimeLoop:
                 f"{rec.ppe_iterations} iterations, relative residual {rec.ppe_residual:.2e}",
                 RuntimeWarning, stacklevel=4)
         _check_state(state, model, rec, self.speed_limit)
+        result._record(rec, ctx_pairs, level)
+        result._sample_probes(self.probe_set)
         if self.failures >= self.max_ppe_failures:
             raise PressureSolveFailed(
                 f"the pressure solve failed {self.failures} times (limit max_ppe_failures = "
                 f"{self.max_ppe_failures}); try a smaller time step (TimeStepRule(cfl=...), "
-                f"--cfl), another "
-                f"preconditioner or a larger maxiter", rec.step, rec.t)
-        result._record(rec, ctx_pairs, level)
-        result._sample_probes(self.probe_set)
+                f"--cfl), another preconditioner, a looser rtol or a larger maxiter "
+                f"(SolverSettings(...), --preconditioner / --rtol / --maxiter)", rec.step,
+                rec.t)
         if state.t >= self.next_snap * (1 - 1e-9) or state.t >= self.t_end * (1 - 1e-12):
             result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
             self.next_snap += self.snapshot_every

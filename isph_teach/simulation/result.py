@@ -30,6 +30,10 @@ class Result:
         self.volume_end = None
         self.scene_corrections = 0  # particles moved by the scene's after_step hook
         self.out_dir = None
+        self.run_id = None         # set by run(); names the run's folder and checkpoints
+        self.stop_signal = None    # "SIGINT" / "SIGTERM" when interrupted
+        self.timed_steps = 0       # steps whose time is in wall_seconds (not the loading ones)
+        self.resumes = []          # [step, t] where each resume() continued the run
 
     # ---- per-step bookkeeping -------------------------------------------------------
     def _record(self, rec, pairs, level):
@@ -82,7 +86,7 @@ class Result:
             "dt_mean": float(np.mean(h["dt"])) if len(h["dt"]) else 0.0,
             "wall_seconds": self.wall_seconds,
             "compile_seconds": self.compile_seconds,
-            "us_per_particle_step": (1e6 * self.wall_seconds / max(len(self.history), 1)
+            "us_per_particle_step": (1e6 * self.wall_seconds / max(self.timed_steps, 1)
                                      / max(s.n_fluid, 1)),
             **{f"seconds_{k}": v for k, v in sorted(self.phase_seconds.items())},
             "ppe_method": self.history[-1].ppe_method if self.history else None,
@@ -102,7 +106,12 @@ class Result:
             "max_speed_over_run": float(max(self.diagnostics["max_speed"])),
             "status": "failed" if self.failure else ("interrupted" if self.interrupted
                                                       else "completed"),
+            "run_id": self.run_id,
         }
+        if self.interrupted:
+            out["stop_signal"] = self.stop_signal
+        if self.resumes:
+            out["resumed_at"] = [list(r) for r in self.resumes]
         if self.failure:
             out["error"] = self.failure
             out["failure_step"] = self.failure_step
