@@ -26,3 +26,8 @@ def reference_or_skip(name):
         return find_reference(name)
     except FileNotFoundError as exc:
         pytest.skip(f"reference data missing: {exc}")
+
+
+def pytest_collection_modifyitems(config, items):
+    """The browser test last: after the unit tests, in the same pytest call."""
+    items.sort(key=lambda item: item.get_closest_marker("browser") is not None)

@@ -71,11 +71,12 @@ def _no_overlap(state, dx):
 @PROPERTY
 @given(res=st.integers(4, 30), width=st.floats(0.2, 3.0), depth=st.floats(0.2, 3.0))
 def test_hydrostatic_tanks_build_cleanly(res, width, depth):
-    try:
-        sc = make_scene("hydrostatic", res, width=width, depth=depth)
-    except ValueError as exc:       # too few particles across: must say so
-        assert "widen" in str(exc) or "particles" in str(exc)
+    dx = depth / res
+    if width / dx < 4:              # exactly these tanks are refused, with the reason
+        with pytest.raises(ValueError, match="fewer than 4 particles.*widen it"):
+            make_scene("hydrostatic", res, width=width, depth=depth)
         return
+    sc = make_scene("hydrostatic", res, width=width, depth=depth)
     model, state = sc.build(3)
     f = state.is_fluid
     assert _no_overlap(state, sc.dx)
@@ -110,3 +111,12 @@ def test_dambreak_scenes_and_probe_positions(res, a, aspect, extra, px, py, gx):
     assert state.n_fluid == round(a / sc.dx) * round(aspect * a / sc.dx)
     pressure, heights = sc.probe_locations()
     assert [p[0] for p in pressure] == ["P1"] and [g[0] for g in heights] == ["H1"]
+
+
+@pytest.mark.parametrize("where", [[["P1", -0.01, 0.01]], [["P1", 0.1, 1.0]],
+                                   [["P1", 0.3, -0.001]]])
+def test_a_pressure_probe_outside_the_tank_is_refused(where):
+    # the tank is [0, 4 a] x [0, 3 a] by default (a = 0.05715 m)
+    with pytest.raises(ValueError, match="probe P1 at .* is outside the tank"):
+        make_scene("dambreak", 8, probes=json.dumps(where))
+    make_scene("dambreak", 8, probes=json.dumps([["P1", 0.2, 0.01]]))     # inside: fine

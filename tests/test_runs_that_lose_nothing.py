@@ -71,7 +71,11 @@ def test_resume_continues_from_the_newest_checkpoint_of_its_own_run(tmp_path):
         checkpoint_every=0.5)
     stranger = _checkpoints(other)[-1]
     os.link(stranger, os.path.join(a, "checkpoints", os.path.basename(stranger)))
-    again = resume(a, out_dir=tmp_path / "b")
+    # ... not even when it is named as this run's newest
+    impostor = os.path.join(a, "checkpoints", f"ckpt-{read_run_id(a)}-999999.pkl.gz")
+    os.link(stranger, impostor)
+    with pytest.warns(RuntimeWarning, match="belongs to run"):
+        again = resume(a, out_dir=tmp_path / "b")
     assert again.resumes == [[newest_step, pytest.approx(full.history[newest_step - 1].t)]]
     for key in FIELDS:
         assert np.array_equal(getattr(full.state, key), getattr(again.state, key)), key
