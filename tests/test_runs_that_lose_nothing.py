@@ -359,3 +359,37 @@ def test_a_real_signal_leaves_a_complete_result_that_resumes_bit_for_bit(
     assert done.returncode == 0, done.stderr
     final = _final_snapshot(out)
     assert all(np.array_equal(final[k], reference_run[k]) for k in FIELDS)
+
+
+def test_a_kernel_interrupt_in_a_notebook_ends_the_run_cleanly(tmp_path):
+    # a real Jupyter kernel, interrupted as the lab's stop button does (SIGINT to the kernel)
+    jupyter_client = pytest.importorskip("jupyter_client")
+    km, kc = jupyter_client.manager.start_new_kernel(
+        kernel_name="python3", env=dict(os.environ, NUMBA_NUM_THREADS="1"))
+    try:
+        out = str(tmp_path / "nb")
+        kc.execute("from isph_teach import run\n"
+                   f"r = run('dambreak', 'delta-isph', resolution=16, t_end=5.0, out_dir={out!r})")
+        _wait_for(os.path.join(out, "run.json"))
+        time.sleep(2.0)
+        km.interrupt_kernel()
+        reply = kc.get_shell_msg(timeout=120)
+        assert reply["content"]["status"] == "ok"       # run() returned, no traceback
+        msg_id = kc.execute("print(r.interrupted, r.summary()['status'], r.state.step)")
+        text = ""
+        while True:
+            msg = kc.get_iopub_msg(timeout=60)
+            if msg["parent_header"].get("msg_id") != msg_id:
+                continue
+            if msg["msg_type"] == "stream":
+                text += msg["content"]["text"]
+            if msg["msg_type"] == "status" and msg["content"]["execution_state"] == "idle":
+                break
+        interrupted, status, step = text.split()
+        assert interrupted == "True" and status == "interrupted"
+        s = json.load(open(os.path.join(out, "summary.json")))
+        assert s["status"] == "interrupted" and s["steps"] == int(step)
+        assert _checkpoints(out)[-1].endswith(f"-{int(step):06d}.pkl.gz")
+    finally:
+        kc.stop_channels()
+        km.shutdown_kernel(now=True)
