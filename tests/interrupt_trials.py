@@ -15,7 +15,8 @@ follows 0.1 s later, i.e. while the results are being written), and then checks 
 * ``isph-teach resume FOLDER`` exits 0 and its final x, y, ux, uy, p equal the reference's
   bit for bit.
 
-A trial whose signal came after the run had finished counts as "late" (exit 0, completed).
+A signal that comes after the run has finished (exit 0, completed) is tried again with half the
+delay, so every trial ends in an interrupted run.
 Prints one line per trial and the counts; exits 1 if any trial failed.
 """
 import argparse
@@ -54,8 +55,19 @@ def start(folder):
     return p
 
 
-def trial(k, sig, delay, double, root, reference):
-    folder = os.path.join(root, f"trial-{k:03d}")
+def trial(k, sig, delay, double, root, reference, tries=5):
+    """One trial; a signal that came after the run had finished ("late") is tried again
+    with half the delay, so that every trial ends in an interrupted run."""
+    for attempt in range(tries):
+        out = attempt_once(k, attempt, sig, delay, double, root, reference)
+        if out[3] != "late":
+            return out
+        delay *= 0.5
+    return out
+
+
+def attempt_once(k, attempt, sig, delay, double, root, reference):
+    folder = os.path.join(root, f"trial-{k:03d}-{attempt}")
     p = start(folder)
     time.sleep(delay)
     p.send_signal(sig)
