@@ -6,7 +6,6 @@ dA/dt = A^2 (a^4 - R^4) / (a^4 + R^4), da/dt = -a A (derived from the Euler equa
 p = p0 (1 - x^2/a^2 - y^2/b^2)); p0 = (rho/2) a^2 (A^2 - dA/dt). Solved here by scipy.
 """
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..sph.state import Model, make_state
 from .base import Param, Scene
@@ -26,6 +25,7 @@ class EllipticalDropScene(Scene):
 
     def exact(self, t):
         """(a, b, A, p0) at time t from the ODE."""
+        from scipy.integrate import solve_ivp   # imported here: it costs 0.2 s at start-up
         R = self.R
 
         def rhs(_, z):
