@@ -393,3 +393,31 @@ def test_a_kernel_interrupt_in_a_notebook_ends_the_run_cleanly(tmp_path):
     finally:
         kc.stop_channels()
         km.shutdown_kernel(now=True)
+
+
+def test_an_interrupt_after_the_step_record_drops_that_record_too(tmp_path):
+    # a KeyboardInterrupt (thread path) between the step's record and its probes: the state
+    # is rolled back, and so must be the history, or the run folder cannot be written
+    import threading
+
+    from isph_teach.simulation.probes import ProbeSet
+    real, calls, box = ProbeSet.sample, {"n": 0}, {}
+
+    def flaky(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            raise KeyboardInterrupt
+        return real(self, *a, **k)
+    ProbeSet.sample = flaky
+    try:
+        th = threading.Thread(target=lambda: box.update(r=run(
+            "dambreak", "delta-isph", resolution=8, t_end=1.0, out_dir=tmp_path)))
+        th.start()
+        th.join()
+    finally:
+        ProbeSet.sample = real
+    r = box["r"]
+    assert r.interrupted and len(r.history) == r.state.step == 4
+    assert len(r.diagnostics["t"]) == len(r.probes["t"]) == 5
+    s = json.load(open(tmp_path / "summary.json"))
+    assert s["status"] == "interrupted" and s["steps"] == 4

@@ -262,8 +262,9 @@ class TimeLoop:
                             write_checkpoint(self, out_dir, self.keep_checkpoints)
             except KeyboardInterrupt:
                 # only where the signal handlers could not be installed (not the main
-                # thread): the step in progress is dropped
+                # thread): the step in progress is dropped, with whatever it had recorded
                 result.state = good
+                result._keep_up_to(good.step)
                 result.interrupted = True
                 result.stop_signal = "SIGINT"
             except SimulationError as exc:

@@ -50,6 +50,20 @@ class Result:
         for k, v in self.scene.step_series(s, m).items():
             self.series.setdefault(k, []).append(v)
 
+    def _keep_up_to(self, step):
+        """Drop what was recorded after ``step`` (a step interrupted halfway, whose state was
+        rolled back): history, diagnostics, series, probes and snapshots agree again."""
+        keep = [r for r in self.history if r.step <= step]
+        n = len(self.diagnostics["t"]) - (len(self.history) - len(keep))
+        self.history = keep
+        for d in (self.diagnostics, self.series):
+            for k in d:
+                del d[k][n:]
+        if len(self.probes["t"]) > n:
+            for k in self.probes:
+                del self.probes[k][n:]
+        self.snapshots = [sn for sn in self.snapshots if int(sn["step"]) <= step]
+
     def _sample_probes(self, probe_set):
         if not probe_set.names:
             return
