@@ -216,12 +216,10 @@ def cmd_run(args):
         shifting = None if args.shifting is None else args.shifting == "on"
         correct = (None if args.shifting_correct_velocity is None
                    else args.shifting_correct_velocity == "on")
-        options = dict(shifting=shifting, shifting_coefficient=args.shifting_coefficient,
-                       shifting_correct_velocity=correct, solver=solver)
-        # --delta / --alpha only when given: a scheme without the term has no such option
-        options.update({k: v for k, v in (("delta", args.delta), ("alpha", args.alpha))
-                        if v is not None})
-        scheme = make_scheme(args.scheme, **options).resolved(scene)
+        # delta / alpha left at None take the scheme's default (0 where it has no such term)
+        scheme = make_scheme(args.scheme, delta=args.delta, alpha=args.alpha, shifting=shifting,
+                             shifting_coefficient=args.shifting_coefficient,
+                             shifting_correct_velocity=correct, solver=solver).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))
         if args.max_ppe_failures < 1:
