@@ -271,13 +271,27 @@ def test_a_runaway_speed_is_a_failure():
         run("hydrostatic", "delta-isph", resolution=8, t_end=0.5, max_speed_factor=1e-6)
 
 
+def _run_in_a_thread(owner, name, replacement, scene, out_dir):
+    """run(scene, delta-isph, 8, t_end 1) in a thread (no signal handlers there) with
+    ``owner.name`` replaced for the time of the run; returns the Result."""
+    import threading
+    real, box = getattr(owner, name), {}
+    setattr(owner, name, replacement)
+    try:
+        th = threading.Thread(target=lambda: box.update(r=run(
+            scene, "delta-isph", resolution=8, t_end=1.0, out_dir=out_dir)))
+        th.start()
+        th.join()
+    finally:
+        setattr(owner, name, real)
+    return box["r"]
+
+
 def test_a_keyboard_interrupt_outside_the_main_thread_keeps_the_last_step(tmp_path):
     # signal handlers exist only in the main thread: elsewhere a KeyboardInterrupt from the
     # step in progress drops that step and keeps the state before it
-    import threading
-
     import isph_teach.simulation.loop as sim
-    real, calls, box = sim.advance, {"n": 0}, {}
+    real, calls = sim.advance, {"n": 0}
 
     def interrupted_midway(state, *a, **k):
         calls["n"] += 1
@@ -285,15 +299,7 @@ def test_a_keyboard_interrupt_outside_the_main_thread_keeps_the_last_step(tmp_pa
             state.x[:] = np.nan
             raise KeyboardInterrupt
         return real(state, *a, **k)
-    sim.advance = interrupted_midway
-    try:
-        th = threading.Thread(target=lambda: box.update(r=run(
-            "hydrostatic", "delta-isph", resolution=8, t_end=1.0, out_dir=tmp_path)))
-        th.start()
-        th.join()
-    finally:
-        sim.advance = real
-    r = box["r"]
+    r = _run_in_a_thread(sim, "advance", interrupted_midway, "hydrostatic", tmp_path)
     assert r.interrupted and len(r.history) == 4 and np.all(np.isfinite(r.state.x))
     assert json.load(open(tmp_path / "summary.json"))["status"] == "interrupted"
 
@@ -398,25 +404,15 @@ def test_a_kernel_interrupt_in_a_notebook_ends_the_run_cleanly(tmp_path):
 def test_an_interrupt_after_the_step_record_drops_that_record_too(tmp_path):
     # a KeyboardInterrupt (thread path) between the step's record and its probes: the state
     # is rolled back, and so must be the history, or the run folder cannot be written
-    import threading
-
     from isph_teach.simulation.probes import ProbeSet
-    real, calls, box = ProbeSet.sample, {"n": 0}, {}
+    real, calls = ProbeSet.sample, {"n": 0}
 
     def flaky(self, *a, **k):
         calls["n"] += 1
         if calls["n"] == 6:
             raise KeyboardInterrupt
         return real(self, *a, **k)
-    ProbeSet.sample = flaky
-    try:
-        th = threading.Thread(target=lambda: box.update(r=run(
-            "dambreak", "delta-isph", resolution=8, t_end=1.0, out_dir=tmp_path)))
-        th.start()
-        th.join()
-    finally:
-        ProbeSet.sample = real
-    r = box["r"]
+    r = _run_in_a_thread(ProbeSet, "sample", flaky, "dambreak", tmp_path)
     assert r.interrupted and len(r.history) == r.state.step == 4
     assert len(r.diagnostics["t"]) == len(r.probes["t"]) == 5
     s = json.load(open(tmp_path / "summary.json"))
