@@ -16,6 +16,22 @@ import numpy as np
 from ..sph.kernels import get_kernel
 
 
+SWITCH_WORDS = {"true": True, "on": True, "yes": True, "1": True,
+                "false": False, "off": False, "no": False, "0": False}
+
+
+def parse_switch(value, what):
+    """An on/off value as a bool: True/False, 1/0 or the words on/off, true/false, yes/no
+    (for scene parameters and scheme switches alike); ValueError naming ``what``."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, float)) and value in (0, 1):
+        return bool(value)
+    if isinstance(value, str) and value.strip().lower() in SWITCH_WORDS:
+        return SWITCH_WORDS[value.strip().lower()]
+    raise ValueError(f"{what} must be on or off (True/False, 'on'/'off', 1/0), got {value!r}")
+
+
 class Param:
     """A declared scene parameter: default, unit, one line of doc, allowed range.
 
@@ -51,16 +67,7 @@ class Param:
         if value is None and self.default is None:
             return None
         if self.kind == "bool":
-            words = {"true": True, "on": True, "yes": True, "1": True,
-                     "false": False, "off": False, "no": False, "0": False}
-            if isinstance(value, (bool, np.bool_)):
-                return bool(value)
-            if isinstance(value, (int, float)) and value in (0, 1):
-                return bool(value)
-            if isinstance(value, str) and value.strip().lower() in words:
-                return words[value.strip().lower()]
-            raise ValueError(f"parameter {name} must be on or off (true/false, 1/0), "
-                             f"got {value!r}")
+            return parse_switch(value, f"parameter {name}")
         if self.kind == "float":
             try:
                 v = float(value)

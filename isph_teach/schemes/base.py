@@ -27,6 +27,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
+from ..scenes.base import parse_switch
 from ..solvers.linear import SolverSettings
 from ..sph import operators as op
 
@@ -66,21 +67,6 @@ def make_scheme(name, **options):
         raise ValueError(f"unknown option(s) {', '.join(unknown)} for scheme {name!r}; "
                          f"valid: {', '.join(fields_)}")
     return cls(**options)
-
-
-_WORDS = {"on": True, "true": True, "yes": True, "1": True,
-          "off": False, "false": False, "no": False, "0": False}
-
-
-def _switch(key, value):
-    """A switch as a bool: True/False, 0/1 or the words on/off (true/false, yes/no)."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, int) and value in (0, 1):
-        return bool(value)
-    if isinstance(value, str) and value.strip().lower() in _WORDS:
-        return _WORDS[value.strip().lower()]
-    raise ValueError(f"{key} must be True/False or 'on'/'off', got {value!r}")
 
 
 def schemes_with(coefficient):
@@ -134,7 +120,7 @@ class Scheme(ABC):
             v = getattr(self, key)
             if v is None and key != "renormalise":
                 continue
-            object.__setattr__(self, key, _switch(key, v))
+            object.__setattr__(self, key, parse_switch(v, key))
         for key, default in (("delta", self.default_delta), ("alpha", self.default_alpha)):
             v = getattr(self, key)
             has = key in self.coefficients
