@@ -1,9 +1,52 @@
-"""The one place that holds numba's compilation flags.
+"""The one place that holds numba's compilation flags and its threads.
 
 Every kernel in the package is compiled with ``@njit(**JIT_FLAGS)`` (serial loops) or
-``@njit(**PARALLEL_JIT_FLAGS)`` (loops over particles written with ``numba.prange``).
-``cache=True`` stores the machine code next to the sources, so a second Python session
-does not compile again.
+``@njit(**PARALLEL_JIT_FLAGS)`` (loops over particles or blocks written with
+``numba.prange``). ``cache=True`` stores the machine code next to the sources, so a second
+Python session does not compile again.
+
+Threads: numba's parallel loops use ``NUMBA_NUM_THREADS`` threads (default: every core);
+set that variable before starting Python, or call ``numba.set_num_threads(k)``. That is
+the only setting. Results do not depend on it: every parallel loop writes per-particle (or
+per-block) results, each computed by one thread in a fixed order, and sums over particles
+are taken serially or over fixed blocks in block order (tested bit for bit with 1 and 2
+threads).
+
+Threading layer: Intel TBB when it is installed (the ``tbb`` wheel, a dependency on x86-64),
+otherwise OpenMP. TBB wakes its threads in about 2 µs per parallel loop and lets idle ones
+sleep; OpenMP either sleeps (``OMP_WAIT_POLICY=passive``: 20-70 µs to wake, more than a
+sparse product takes) or spins (then slows the serial work between loops on a 2-core
+machine); data/bench/README.md has the measurements. The pip wheel puts ``libtbb`` in
+``<prefix>/lib``, off the loader's path, where numba does not find it; :func:`_load_tbb`
+loads it from there first, so numba's own lookup by name succeeds.
 """
+import ctypes
+import os
+import sys
+
 JIT_FLAGS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 PARALLEL_JIT_FLAGS = dict(JIT_FLAGS, parallel=True)
+
+_TBB_NAMES = {"linux": "libtbb.so.12", "darwin": "libtbb.12.dylib"}
+
+
+def _load_tbb():
+    """Load the TBB runtime of this Python's prefix (a venv's or the base one) globally;
+    True if it is loaded. Does nothing where the user chose a threading layer."""
+    if os.environ.get("NUMBA_THREADING_LAYER"):
+        return False
+    name = _TBB_NAMES.get("darwin" if sys.platform == "darwin" else sys.platform[:5])
+    if name is None:
+        return False
+    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
+        path = os.path.join(prefix, "lib", name)
+        if os.path.exists(path):
+            try:
+                ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+                return True
+            except OSError:
+                return False
+    return False
+
+
+TBB_LOADED = _load_tbb()

@@ -30,3 +30,18 @@ def test_one_and_two_threads_give_the_same_run(tmp_path, scene, scheme, res, t_e
         out[threads] = np.load(path)
     for key in ("x", "y", "ux", "uy", "p", "steps"):
         assert np.array_equal(out[1][key], out[2][key]), key
+
+
+def test_parallel_loops_run_on_tbb_when_it_is_installed():
+    """jit.py makes the pip wheel's libtbb findable, so numba picks the TBB layer (its
+    threads wake in microseconds; OpenMP's passive threads take tens)."""
+    pytest.importorskip("importlib.metadata").distribution("tbb")   # raises if absent
+    code = ("import isph_teach, numba\n"
+            "from isph_teach.sph.operators import gradient_plus\n"
+            "from isph_teach import run\n"
+            "run('hydrostatic', 'delta-isph', resolution=8, t_end=0.002)\n"
+            "print(numba.threading_layer())")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
+    out = subprocess.run([sys.executable, "-c", code], check=True, env=env,
+                         capture_output=True, text=True).stdout.split()
+    assert out[-1] == "tbb"

@@ -10,12 +10,18 @@ with ``s = 0`` normally and ``s > 0`` for the mean gauge of a closed box (see
 ``||r_k|| / ||b|| <= rtol``; the history holds that recurrence residual per iteration (the
 caller recomputes the true final residual). BiCGSTAB is right-preconditioned, so its
 residual is that of the unpreconditioned system.
+
+Threads: the sparse products (most of the time) run over row blocks in parallel; every
+row is one thread's sum in a fixed order, and the dot products are serial, so iterates are
+the same bit for bit whatever the number of threads (:mod:`isph_teach.jit`).
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from ..jit import JIT_FLAGS
+from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from .two_level import apply as precondition
+
+BLOCKS = 64   # row blocks of a product (parallel work items; any number gives the same result)
 
 
 @njit(**JIT_FLAGS)
@@ -30,35 +36,40 @@ def _gauge_shift(s, x):
 
 
 @njit(**JIT_FLAGS)
-def _matvec(indptr, indices, data, s, x, out):
+def row_blocks(indptr, nblocks):
+    """Bounds of ``nblocks`` contiguous row blocks holding about equal numbers of entries
+    (a product's work; the rows of fixed particles hold one entry, fluid rows about 85)."""
     n = len(indptr) - 1
-    shift = _gauge_shift(s, x)
-    # serial on purpose: the product is memory-bound, and a parallel version was no faster
-    # on a 2-core machine (each call would also wake the threads)
-    for i in range(n):
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            acc += data[k] * x[indices[k]]
-        out[i] = acc + shift
+    nblocks = max(min(nblocks, n), 1)
+    bounds = np.empty(nblocks + 1, np.int64)
+    bounds[0] = 0
+    nnz = indptr[n]
+    i = 0
+    for b in range(1, nblocks):
+        target = (nnz * b) // nblocks
+        while i < n and indptr[i] < target:
+            i += 1
+        bounds[b] = i
+    bounds[nblocks] = n
+    return bounds
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _product(indptr, indices, data, shift, x, out, bounds):
+    """out = A x + shift, the row blocks in parallel; each row summed by one thread in
+    the order of its entries, so ``out`` does not depend on the number of threads."""
+    for b in prange(len(bounds) - 1):
+        for i in range(bounds[b], bounds[b + 1]):
+            acc = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                acc += data[k] * x[indices[k]]
+            out[i] = acc + shift
 
 
 @njit(**JIT_FLAGS)
-def _matvec_dots(indptr, indices, data, s, x, out, w):
-    """out = (A + s 1 1^T / n) x, and (out . out, out . w) summed in the same pass (the
-    same sums, in the same order, as :func:`_dot` after :func:`_matvec`)."""
-    n = len(indptr) - 1
-    shift = _gauge_shift(s, x)
-    oo = 0.0
-    ow = 0.0
-    for i in range(n):
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            acc += data[k] * x[indices[k]]
-        o = acc + shift
-        out[i] = o
-        oo += o * o
-        ow += o * w[i]
-    return oo, ow
+def _matvec(indptr, indices, data, s, x, out, bounds):
+    """out = (A + s 1 1^T / n) x."""
+    _product(indptr, indices, data, _gauge_shift(s, x), x, out, bounds)
 
 
 @njit(**JIT_FLAGS)
@@ -70,9 +81,20 @@ def _dot(a, b):
 
 
 @njit(**JIT_FLAGS)
+def _dot2(a, b, c):
+    """(a . b, a . c) in one pass (each the same sum, in the same order, as :func:`_dot`)."""
+    ab = 0.0
+    ac = 0.0
+    for i in range(len(a)):
+        ab += a[i] * b[i]
+        ac += a[i] * c[i]
+    return ab, ac
+
+
+@njit(**JIT_FLAGS)
 def residual(indptr, indices, data, s, b, x, work):
     """r = b - (A + s 1 1^T / n) x (``work`` is scratch)."""
-    _matvec(indptr, indices, data, s, x, work)
+    _matvec(indptr, indices, data, s, x, work, row_blocks(indptr, BLOCKS))
     return b - work
 
 
@@ -83,6 +105,7 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
     Returns (iterations, status): status 0 converged, 1 maxiter reached, 2 breakdown
     (p.Ap <= 0: not SPD)."""
     n = len(b)
+    bounds = row_blocks(indptr, BLOCKS)
     ap = np.empty(n)
     rc = np.zeros(cinv.shape[0])
     ec = np.zeros(cinv.shape[0])
@@ -95,7 +118,7 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
         return 0, 0
     for it in range(1, maxiter + 1):
-        _matvec(indptr, indices, data, s, p, ap)
+        _matvec(indptr, indices, data, s, p, ap, bounds)
         pap = _dot(p, ap)
         if pap <= 0.0:
             return it - 1, 2
@@ -120,10 +143,11 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
 def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
     """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
     place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
-    or omega vanished). The dot products ride along with the passes that produce their
-    vectors (each product with its dots, each update with its norm): 9 passes over the
-    vectors an iteration instead of 17, the same arithmetic."""
+    or omega vanished). The two products a step run in parallel (:func:`_product`); the
+    dot products are serial passes, and those of the vector updates ride along with them
+    (each update with its norm)."""
     n = len(b)
+    bounds = row_blocks(indptr, BLOCKS)
     v = np.zeros(n)
     p = np.zeros(n)
     t = np.empty(n)
@@ -149,7 +173,8 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
         precondition(inv_diag, agg, cinv, p, phat, rc, ec)
-        _, rv = _matvec_dots(indptr, indices, data, s, phat, v, rhat)
+        _matvec(indptr, indices, data, s, phat, v, bounds)
+        rv = _dot(v, rhat)
         if rv == 0.0:
             return it - 1, 2
         alpha = rho_new / rv
@@ -165,7 +190,8 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
             history[it - 1] = sn
             return it, 0
         precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
-        tt, tsv = _matvec_dots(indptr, indices, data, s, shat, t, sv)
+        _matvec(indptr, indices, data, s, shat, t, bounds)
+        tt, tsv = _dot2(t, t, sv)
         if tt == 0.0:
             return it - 1, 2
         omega = tsv / tt
