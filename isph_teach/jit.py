@@ -24,8 +24,42 @@ import ctypes
 import os
 import sys
 
+import numpy as np
+from numba import njit
+
 JIT_FLAGS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 PARALLEL_JIT_FLAGS = dict(JIT_FLAGS, parallel=True)
+# work items of a parallel loop: numba hands each thread an equal number of them, so they
+# are ranges of equal work (:func:`work_blocks`), not of equal numbers of particles (the
+# fluid, numbered first, holds most of the neighbours: 1.2x on 2 threads instead of 1.7x)
+BLOCKS = 64
+
+
+@njit(**JIT_FLAGS)
+def work_blocks(offsets, nblocks):
+    """Bounds of ``nblocks`` contiguous ranges of the items 0..n-1 (n = len(offsets) - 1)
+    of about equal work, item i costing ``offsets[i+1] - offsets[i] + 1`` (its pairs, or
+    its matrix entries, plus one). ``offsets`` is non-decreasing (a CSR row pointer); a
+    binary search per bound, so O(nblocks log n)."""
+    n = len(offsets) - 1
+    nb = max(min(nblocks, n), 1)
+    bounds = np.empty(nb + 1, np.int64)
+    bounds[0] = 0
+    bounds[nb] = n
+    base = np.int64(offsets[0])
+    total = np.int64(offsets[n]) - base + n
+    for b in range(1, nb):
+        target = (total * b) // nb
+        lo = bounds[b - 1]
+        hi = n
+        while lo < hi:          # smallest i with (work of the items before i) >= target
+            mid = (lo + hi) // 2
+            if np.int64(offsets[mid]) - base + mid < target:
+                lo = mid + 1
+            else:
+                hi = mid
+        bounds[b] = lo
+    return bounds
 
 _TBB_NAMES = {"linux": "libtbb.so.12", "darwin": "libtbb.12.dylib"}
 

@@ -16,18 +16,18 @@ share one inner loop: ``acc[l] += (a1 - delta R_k^T a2) . w_kl`` with a1 = m_k G
 a2 = G^+(i,k); at l = k, :math:`G^\pm(k,k) = \pm\mathbf C_k` gives
 ``acc[k] += (a1 + delta R_k^T a2) . C_k``. One inner loop per (i, k) instead of two.
 
-Rows are computed in parallel (``prange`` over blocks of rows, each block with its own
-dense scratch row), in two passes: the first counts the distinct columns of every row,
+Rows are computed in parallel (``prange`` over blocks of rows of about equal work, each
+block with its own dense scratch row), in two passes: the first counts the distinct columns of every row,
 the second fills them; each row is computed by one thread in a fixed order, so the result
 does not depend on the number of threads. Rows that are not solved (``fixed``) become
 identity rows and their columns are dropped; wall rows come from
-:func:`isph_teach.walls.wall_pressure_rows` and are merged in. The result equals the
+:func:`isph_teach.pressure.wall_rows.wall_pressure_rows` and are merged in. The result equals the
 product form of :func:`isph_teach.pressure.system.assemble` to rounding (tested).
 """
 import numpy as np
 from numba import njit, prange
 
-from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, JIT_FLAGS, PARALLEL_JIT_FLAGS, work_blocks
 
 
 @njit(**JIT_FLAGS)
@@ -100,35 +100,65 @@ def _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl):
     n = len(start) - 1
     cx = np.zeros(n)
     cy = np.zeros(n)
-    for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        for a in range(start[i], start[i + 1]):
-            c = vol[nbr[a]] * f[a]
-            wl[a] = c
-            wx[a] = c * rx[a]
-            wy[a] = c * ry[a]
-            sx += wx[a]
-            sy += wy[a]
-        cx[i] = sx
-        cy[i] = sy
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            sx = 0.0
+            sy = 0.0
+            for a in range(start[i], start[i + 1]):
+                c = vol[nbr[a]] * f[a]
+                wl[a] = c
+                wx[a] = c * rx[a]
+                wy[a] = c * ry[a]
+                sx += wx[a]
+                sy += wy[a]
+            cx[i] = sx
+            cy[i] = sy
     return cx, cy
 
 
+@njit(**JIT_FLAGS)
+def _row_blocks(start, solve_rows, fixed, wptr, nblocks):
+    """Bounds of ``nblocks`` contiguous row blocks of about equal work. A solved row costs
+    about (neighbours + 1)^2 (the two hops), a wall row its entries, a fixed row 1; the
+    fluid rows come first, so equal numbers of rows would give one thread most of the work."""
+    n = len(start) - 1
+    cum = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        if fixed[i]:
+            w = 1
+        elif solve_rows[i]:
+            w = (start[i + 1] - start[i] + 1) ** 2
+        else:
+            w = wptr[i + 1] - wptr[i] + 1
+        cum[i + 1] = cum[i] + w
+    nblocks = max(min(nblocks, n), 1)
+    bounds = np.empty(nblocks + 1, np.int64)
+    bounds[0] = 0
+    i = 0
+    for b in range(1, nblocks):
+        target = (cum[n] * b) // nblocks
+        while i < n and cum[i] < target:
+            i += 1
+        bounds[b] = i
+    bounds[nblocks] = n
+    return bounds
+
+
 @njit(**PARALLEL_JIT_FLAGS)
-def _rows_pass(fill, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+def _rows_pass(fill, bounds, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
                delta, renorm, wptr, wcols, wvals, slot, lengths, indices, data):
     """Row i's length goes to ``lengths[i]``; with ``fill``, its entries to
     ``indices/data[slot[i]:slot[i+1]]`` (as many as fit: a longer row is cut short, its
     full length still recorded, so the caller sees the overflow)."""
     n = len(start) - 1
-    # ``nblocks`` contiguous blocks of rows, each with its own scratch row
-    size = (n + nblocks - 1) // nblocks
-    for blk in prange(nblocks):
+    # contiguous blocks of rows of equal work (:func:`_row_blocks`), each with its own
+    # scratch row; numba gives each thread an equal number of blocks
+    for blk in prange(len(bounds) - 1):
         acc = np.zeros(n)
         mark = np.full(n, -1, np.int64)
         cols = np.empty(n, np.int64)
-        for i in range(blk * size, min((blk + 1) * size, n)):
+        for i in range(bounds[blk], bounds[blk + 1]):
             p = slot[i] if fill else 0
             cap = slot[i + 1] - p if fill else 0
             c = 0
@@ -219,13 +249,14 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
     for i in range(n):
         wptr[i + 1] += wptr[i]
     lengths = np.zeros(n, np.int64)
+    bounds = _row_blocks(start, solve_rows, fixed, wptr, nblocks)
     if len(hint) == n:
         slot = _offsets(hint, SLACK)
         if len(index_buf) >= slot[n] and len(data_buf) >= slot[n]:
             ind, dat = index_buf, data_buf
         else:
             ind, dat = np.empty(slot[n], np.int32), np.empty(slot[n])
-        _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows,
+        _rows_pass(True, bounds, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows,
                    fixed, delta, renorm, wptr, wcols, wvals, slot, lengths, ind, dat)
         fits = True
         for i in range(n):
@@ -236,13 +267,13 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
             indptr = _offsets(lengths, 0)
             _compact(slot, lengths, indptr, ind, dat)
             return indptr.astype(np.int32), ind[:indptr[n]], dat[:indptr[n]], lengths
-    _rows_pass(False, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+    _rows_pass(False, bounds, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
                delta, renorm, wptr, wcols, wvals, np.zeros(1, np.int64), lengths,
                np.empty(0, np.int32), np.empty(0))
     indptr = _offsets(lengths, 0)
     indices = np.empty(indptr[n], np.int32)
     data = np.empty(indptr[n])
-    _rows_pass(True, nblocks, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
+    _rows_pass(True, bounds, start, nbr, wx, wy, wl, cx, cy, corrected, solve_rows, fixed,
                delta, renorm, wptr, wcols, wvals, indptr, lengths, indices, data)
     return indptr.astype(np.int32), indices, data, lengths
 

@@ -19,21 +19,23 @@ form, for the identity test and for lessons. G- is not renormalised, as in the p
 import numpy as np
 from numba import njit, prange
 
-from ..jit import PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, PARALLEL_JIT_FLAGS, work_blocks
 from ..sph.operators import gradient_minus
 
 
 @njit(**PARALLEL_JIT_FLAGS)
 def _psi(start, nbr, rx, ry, p, gmx, gmy, psix, psiy):
     n = len(start) - 1
-    for i in prange(n):
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            r2 = rx[k] * rx[k] + ry[k] * ry[k]
-            # r_ji = -r_ij
-            c = -2.0 * (p[j] - p[i]) / r2
-            psix[k] = c * rx[k] - (gmx[i] + gmx[j])
-            psiy[k] = c * ry[k] - (gmy[i] + gmy[j])
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                r2 = rx[k] * rx[k] + ry[k] * ry[k]
+                # r_ji = -r_ij
+                c = -2.0 * (p[j] - p[i]) / r2
+                psix[k] = c * rx[k] - (gmx[i] + gmx[j])
+                psiy[k] = c * ry[k] - (gmy[i] + gmy[j])
 
 
 def psi(pairs, vol, p):
@@ -51,11 +53,13 @@ def psi(pairs, vol, p):
 def _pair_sum(start, nbr, rx, ry, f, vol, psix, psiy):
     n = len(start) - 1
     out = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            s += vol[nbr[k]] * f[k] * (psix[k] * rx[k] + psiy[k] * ry[k])
-        out[i] = s
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            s = 0.0
+            for k in range(start[i], start[i + 1]):
+                s += vol[nbr[k]] * f[k] * (psix[k] * rx[k] + psiy[k] * ry[k])
+            out[i] = s
     return out
 
 

@@ -14,33 +14,35 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
 
-from ..jit import PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, PARALLEL_JIT_FLAGS, work_blocks
 
 
 @njit(**PARALLEL_JIT_FLAGS)
 def _fill_rows(start, nbr, rx, ry, f, vol, indptr, indices, gx, gy, lap, dgx, dgy, dlap):
     n = len(start) - 1
-    for i in prange(n):
-        base = indptr[i]
-        sx = 0.0
-        sy = 0.0
-        sl = 0.0
-        m = 0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            c = vol[j] * f[k]
-            indices[base + m] = j
-            gx[base + m] = c * rx[k]
-            gy[base + m] = c * ry[k]
-            lap[base + m] = -2.0 * c
-            sx += c * rx[k]
-            sy += c * ry[k]
-            sl += 2.0 * c
-            m += 1
-        indices[base + m] = i
-        dgx[i] = sx
-        dgy[i] = sy
-        dlap[i] = sl
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            base = indptr[i]
+            sx = 0.0
+            sy = 0.0
+            sl = 0.0
+            m = 0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                c = vol[j] * f[k]
+                indices[base + m] = j
+                gx[base + m] = c * rx[k]
+                gy[base + m] = c * ry[k]
+                lap[base + m] = -2.0 * c
+                sx += c * rx[k]
+                sy += c * ry[k]
+                sl += 2.0 * c
+                m += 1
+            indices[base + m] = i
+            dgx[i] = sx
+            dgy[i] = sy
+            dlap[i] = sl
 
 
 class OperatorMatrices:

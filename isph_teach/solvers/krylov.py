@@ -18,10 +18,8 @@ the same bit for bit whatever the number of threads (:mod:`isph_teach.jit`).
 import numpy as np
 from numba import njit, prange
 
-from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, JIT_FLAGS, PARALLEL_JIT_FLAGS, work_blocks
 from .two_level import apply as precondition
-
-BLOCKS = 64   # row blocks of a product (parallel work items; any number gives the same result)
 
 
 @njit(**JIT_FLAGS)
@@ -35,41 +33,94 @@ def _gauge_shift(s, x):
     return shift
 
 
-@njit(**JIT_FLAGS)
-def row_blocks(indptr, nblocks):
-    """Bounds of ``nblocks`` contiguous row blocks holding about equal numbers of entries
-    (a product's work; the rows of fixed particles hold one entry, fluid rows about 85)."""
-    n = len(indptr) - 1
-    nblocks = max(min(nblocks, n), 1)
-    bounds = np.empty(nblocks + 1, np.int64)
-    bounds[0] = 0
-    nnz = indptr[n]
-    i = 0
-    for b in range(1, nblocks):
-        target = (nnz * b) // nblocks
-        while i < n and indptr[i] < target:
-            i += 1
-        bounds[b] = i
-    bounds[nblocks] = n
-    return bounds
-
-
 @njit(**PARALLEL_JIT_FLAGS)
-def _product(indptr, indices, data, shift, x, out, bounds):
-    """out = A x + shift, the row blocks in parallel; each row summed by one thread in
+def _product(row_start, row_end, cols, data, shift, x, out, bounds):
+    """out = A x + shift, row r of A being ``data[row_start[r]:row_end[r]]`` in the columns
+    ``cols[...]`` (a CSR matrix: row_start = indptr[:-1], row_end = indptr[1:]; or the rows
+    of :func:`reduced_system`). Row blocks of about equal numbers of entries (``bounds``,
+    :func:`isph_teach.jit.work_blocks`) run in parallel; each row is summed by one thread in
     the order of its entries, so ``out`` does not depend on the number of threads."""
     for b in prange(len(bounds) - 1):
         for i in range(bounds[b], bounds[b + 1]):
             acc = 0.0
-            for k in range(indptr[i], indptr[i + 1]):
-                acc += data[k] * x[indices[k]]
+            for k in range(row_start[i], row_end[i]):
+                acc += data[k] * x[cols[k]]
             out[i] = acc + shift
 
 
 @njit(**JIT_FLAGS)
-def _matvec(indptr, indices, data, s, x, out, bounds):
+def _matvec(row_start, row_end, cols, data, s, x, out, bounds):
     """out = (A + s 1 1^T / n) x."""
-    _product(indptr, indices, data, _gauge_shift(s, x), x, out, bounds)
+    _product(row_start, row_end, cols, data, _gauge_shift(s, x), x, out, bounds)
+
+
+@njit(**JIT_FLAGS)
+def product_blocks(row_start, row_end):
+    """Row blocks of about equal numbers of entries for :func:`_product`."""
+    m = len(row_start)
+    offsets = np.empty(m + 1, np.int64)
+    for r in range(m):
+        offsets[r] = np.int64(row_start[r])
+    offsets[m] = np.int64(row_end[m - 1]) if m else 0
+    return work_blocks(offsets, BLOCKS)
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _remap(indptr, indices, rows, number, cols, bounds, bad):
+    """cols[k] = number[indices[k]] over the entries of the kept ``rows``; bad[block] is set
+    when a kept row has an entry in a left-out column."""
+    for b in prange(len(bounds) - 1):
+        for r in range(bounds[b], bounds[b + 1]):
+            i = rows[r]
+            for k in range(indptr[i], indptr[i + 1]):
+                c = number[indices[k]]
+                if c < 0:
+                    bad[b] = True
+                    c = 0
+                cols[k] = c
+
+
+@njit(**JIT_FLAGS)
+def reduced_system(indptr, indices, b, x0, s, agg, coarse, cols):
+    """The system without the rows of known zeros. A row i whose only entry is on the
+    diagonal, with b_i = 0 and x0_i = 0 (the pressure systems' p = 0 rows), and outside
+    every aggregate of the coarse correction (``agg[i] < 0``, or no ``coarse`` one), has
+    r_i = 0, hence a zero i-th component in every vector that CG and BiCGSTAB form: x_i = 0
+    throughout. When no other row has an entry in column i, it is left out; the iterates
+    of the rest, and every dot product, are then the same bit for bit (only exact zeros are
+    dropped from the sums). Not done with a gauge (``s`` != 0, whose term couples every
+    row).
+
+    Returns (rows, row_start, row_end, ok): the kept rows (original numbers), their entries
+    in ``data``/``cols``, and ok False when a kept row has an entry in a left-out column
+    (then nothing may be left out). ``cols`` (len = entries; uint16 or uint32) receives the
+    renumbered columns."""
+    n = len(indptr) - 1
+    number = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        single = indptr[i + 1] - indptr[i] == 1 and indices[indptr[i]] == i
+        outside = not coarse or agg[i] < 0
+        if s == 0.0 and single and outside and b[i] == 0.0 and x0[i] == 0.0:
+            number[i] = -1
+        else:
+            number[i] = m
+            m += 1
+    rows = np.empty(m, np.int64)
+    # unsigned, as the CSR arrays are viewed: numba then skips the negative-index fix-up
+    # on every data[k], cols[k] of a product
+    row_start = np.empty(m, np.uint32)
+    row_end = np.empty(m, np.uint32)
+    for i in range(n):
+        r = number[i]
+        if r >= 0:
+            rows[r] = i
+            row_start[r] = indptr[i]
+            row_end[r] = indptr[i + 1]
+    bounds = product_blocks(row_start, row_end)
+    bad = np.zeros(len(bounds), np.bool_)
+    _remap(indptr, indices, rows, number, cols, bounds, bad)
+    return rows, row_start, row_end, not bad.any()
 
 
 @njit(**JIT_FLAGS)
@@ -92,24 +143,25 @@ def _dot2(a, b, c):
 
 
 @njit(**JIT_FLAGS)
-def residual(indptr, indices, data, s, b, x, work):
-    """r = b - (A + s 1 1^T / n) x (``work`` is scratch)."""
-    _matvec(indptr, indices, data, s, x, work, row_blocks(indptr, BLOCKS))
+def residual(row_start, row_end, cols, data, s, b, x, work):
+    """r = b - (A + s 1 1^T / n) x (``work`` is scratch; the matrix as in :func:`_product`)."""
+    _matvec(row_start, row_end, cols, data, s, x, work, product_blocks(row_start, row_end))
     return b - work
 
 
 @njit(**JIT_FLAGS)
-def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
+def pcg(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter,
+        history):
     """Preconditioned CG; x is updated in place. The preconditioner is
     :func:`isph_teach.solvers.two_level.apply` (``cinv`` of size 0: Jacobi with ``inv_diag``).
     Returns (iterations, status): status 0 converged, 1 maxiter reached, 2 breakdown
     (p.Ap <= 0: not SPD)."""
     n = len(b)
-    bounds = row_blocks(indptr, BLOCKS)
+    bounds = product_blocks(row_start, row_end)
     ap = np.empty(n)
     rc = np.zeros(cinv.shape[0])
     ec = np.zeros(cinv.shape[0])
-    r = residual(indptr, indices, data, s, b, x, ap)
+    r = residual(row_start, row_end, cols, data, s, b, x, ap)
     bnorm = np.sqrt(_dot(b, b))
     z = np.empty(n)
     precondition(inv_diag, agg, cinv, r, z, rc, ec)
@@ -118,7 +170,7 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
         return 0, 0
     for it in range(1, maxiter + 1):
-        _matvec(indptr, indices, data, s, p, ap, bounds)
+        _matvec(row_start, row_end, cols, data, s, p, ap, bounds)
         pap = _dot(p, ap)
         if pap <= 0.0:
             return it - 1, 2
@@ -140,14 +192,15 @@ def pcg(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, hist
 
 
 @njit(**JIT_FLAGS)
-def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter, history):
+def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter,
+              history):
     """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
     place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
     or omega vanished). The two products a step run in parallel (:func:`_product`); the
     dot products are serial passes, and those of the vector updates ride along with them
     (each update with its norm)."""
     n = len(b)
-    bounds = row_blocks(indptr, BLOCKS)
+    bounds = product_blocks(row_start, row_end)
     v = np.zeros(n)
     p = np.zeros(n)
     t = np.empty(n)
@@ -156,7 +209,7 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
     shat = np.empty(n)
     rc = np.zeros(cinv.shape[0])
     ec = np.zeros(cinv.shape[0])
-    r = residual(indptr, indices, data, s, b, x, t)
+    r = residual(row_start, row_end, cols, data, s, b, x, t)
     bnorm = np.sqrt(_dot(b, b))
     rr = _dot(r, r)
     if np.sqrt(rr) <= rtol * bnorm:
@@ -173,7 +226,7 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
         precondition(inv_diag, agg, cinv, p, phat, rc, ec)
-        _matvec(indptr, indices, data, s, phat, v, bounds)
+        _matvec(row_start, row_end, cols, data, s, phat, v, bounds)
         rv = _dot(v, rhat)
         if rv == 0.0:
             return it - 1, 2
@@ -190,7 +243,7 @@ def pbicgstab(indptr, indices, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter
             history[it - 1] = sn
             return it, 0
         precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
-        _matvec(indptr, indices, data, s, shat, t, bounds)
+        _matvec(row_start, row_end, cols, data, s, shat, t, bounds)
         tt, tsv = _dot2(t, t, sv)
         if tt == 0.0:
             return it - 1, 2

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .jacobi import inverse_diagonal
-from .krylov import pbicgstab, pcg, residual
+from .krylov import pbicgstab, pcg, reduced_system, residual
 from .two_level import TwoLevel
 
 METHODS = ("auto", "cg", "bicgstab", "gmres", "direct", "numba", "numba-cg", "numba-bicgstab")
@@ -242,9 +242,8 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
         csr, s = A, 0.0
     csr = sp.csr_matrix(csr)
     n = csr.shape[0]
-    # 32-bit indices as scipy keeps them (the product is memory-bound: 4 bytes less per
-    # entry), viewed as unsigned: numba then skips the negative-index fix-up on every
-    # x[indices[k]] (about half the time of a product)
+    # 32-bit indices as scipy keeps them, viewed as unsigned: numba then skips the
+    # negative-index fix-up on every x[indices[k]] (about half the time of a product)
     indptr = csr.indptr.astype(np.int32, copy=False).view(np.uint32)
     indices = csr.indices.astype(np.int32, copy=False).view(np.uint32)
     data = csr.data.astype(np.float64, copy=False)
@@ -263,11 +262,24 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     hist = np.zeros(int(settings.maxiter))
     kernel = pcg if method == "numba-cg" else pbicgstab
     b = np.ascontiguousarray(b, np.float64)
-    iterations, status = kernel(indptr, indices, data, float(s), b, x, inv, agg, cinv,
-                                float(settings.rtol), int(settings.maxiter), hist)
-    # the true residual, with the same compiled product (A @ x of a _GaugedOperator is the same)
-    res = float(np.linalg.norm(residual(indptr, indices, data, float(s), b, x,
-                                         np.empty(n)))) / bnorm
+    # the iteration runs on the rows left once the known zeros are out (p = 0 rows:
+    # identical iterates, shorter vectors), with 16-bit column numbers when they fit (the
+    # product is memory-bound: 10 bytes an entry instead of 12)
+    cols = np.empty(len(indices), np.uint16 if n <= 2 ** 16 else np.uint32)
+    rows, row_start, row_end, ok = reduced_system(indptr, indices, b, x, float(s), agg,
+                                                  cinv.shape[0] > 0, cols)
+    if not ok:
+        rows, row_start, row_end = np.arange(n), indptr[:-1], indptr[1:]
+        cols = indices
+    xr = x[rows]
+    iterations, status = kernel(row_start, row_end, cols, data, float(s), b[rows], xr,
+                                inv[rows], agg[rows], cinv, float(settings.rtol),
+                                int(settings.maxiter), hist)
+    x[rows] = xr
+    # the true residual of the whole system, with the same compiled product (A @ x of a
+    # _GaugedOperator is the same)
+    res = float(np.linalg.norm(residual(indptr[:-1], indptr[1:], indices, data, float(s), b,
+                                         x, np.empty(n)))) / bnorm
     ok = bool(status == 0 and np.isfinite(res) and res <= 10.0 * settings.rtol)
     history = hist[:iterations].tolist() if settings.record_history else []
     return x, SolveInfo(method, label, int(iterations), res, ok, history)

@@ -8,7 +8,7 @@ The result is a compressed-row (CSR) list: the neighbours of particle ``i`` are
 import numpy as np
 from numba import njit, prange
 
-from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, JIT_FLAGS, PARALLEL_JIT_FLAGS, work_blocks
 from .kernels import SUPPORT_RADIUS, kernel_dwdr, kernel_w
 
 
@@ -54,58 +54,60 @@ def _bin_particles(x, y, x0, y0, cs, nx, ny):
 
 @njit(**PARALLEL_JIT_FLAGS)
 def _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h, code,
-            count_only, start, nbr, rx, ry, w, f, active):
+            count_only, start, nbr, rx, ry, w, f, active, blocks):
     """Count (``count_only``) or list the neighbours of every ``active`` particle, sweeping
     the 3 x 3 cells around it; ``xs, ys`` are the positions in cell order (``x[order]``),
     so the candidates of a cell are read contiguously. The fill pass also evaluates W and
-    W'/r for each pair."""
+    W'/r for each pair. ``blocks``: particle ranges of about equal work (jit.work_blocks),
+    the parallel work items."""
     n = len(x)
     counts = np.zeros(n, np.int64)
     rc2 = rc * rc
-    for i in prange(n):
-        if not active[i]:
-            continue
-        ci = cell[i]
-        cx, cy = ci % nx, ci // nx
-        xi = x[i]
-        yi = y[i]
-        k = 0 if count_only else start[i]
-        m = 0
-        for oy in range(-1, 2):
-            ky = cy + oy
-            if ky < 0 or ky >= ny:
-                if not per_y:
-                    continue
-                ky = ky % ny
-            for ox in range(-1, 2):
-                kx = cx + ox
-                if kx < 0 or kx >= nx:
-                    if not per_x:
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            if not active[i]:
+                continue
+            ci = cell[i]
+            cx, cy = ci % nx, ci // nx
+            xi = x[i]
+            yi = y[i]
+            k = 0 if count_only else start[i]
+            m = 0
+            for oy in range(-1, 2):
+                ky = cy + oy
+                if ky < 0 or ky >= ny:
+                    if not per_y:
                         continue
-                    kx = kx % nx
-                c = kx + nx * ky
-                # unsigned: no negative-index fix-up on xs[s], ys[s], order[s]
-                for s in range(np.uint64(cstart[c]), np.uint64(cstart[c + 1])):
-                    dx = xi - xs[s]
-                    dy = yi - ys[s]
-                    if per_x:
-                        dx -= lx * np.round(dx / lx)
-                    if per_y:
-                        dy -= ly * np.round(dy / ly)
-                    r2 = dx * dx + dy * dy
-                    if r2 < rc2:
-                        j = order[s]
-                        if j == i:
+                    ky = ky % ny
+                for ox in range(-1, 2):
+                    kx = cx + ox
+                    if kx < 0 or kx >= nx:
+                        if not per_x:
                             continue
-                        if not count_only:
-                            r = np.sqrt(r2)
-                            nbr[k + m] = j
-                            rx[k + m] = dx
-                            ry[k + m] = dy
-                            w[k + m] = kernel_w(r, h, code)
-                            f[k + m] = kernel_dwdr(r, h, code) / r
-                        m += 1
-        counts[i] = m
+                        kx = kx % nx
+                    c = kx + nx * ky
+                    # unsigned: no negative-index fix-up on xs[s], ys[s], order[s]
+                    for s in range(np.uint64(cstart[c]), np.uint64(cstart[c + 1])):
+                        dx = xi - xs[s]
+                        dy = yi - ys[s]
+                        if per_x:
+                            dx -= lx * np.round(dx / lx)
+                        if per_y:
+                            dy -= ly * np.round(dy / ly)
+                        r2 = dx * dx + dy * dy
+                        if r2 < rc2:
+                            j = order[s]
+                            if j == i:
+                                continue
+                            if not count_only:
+                                r = np.sqrt(r2)
+                                nbr[k + m] = j
+                                rx[k + m] = dx
+                                ry[k + m] = dy
+                                w[k + m] = kernel_w(r, h, code)
+                                f[k + m] = kernel_dwdr(r, h, code) / r
+                            m += 1
+            counts[i] = m
     return counts
 
 
@@ -180,9 +182,13 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
         active = _near_fluid(cell, np.asarray(fluid, np.bool_), nx, ny, int(reach))
     empty_i = np.zeros(0, np.int64)
     empty_f = np.zeros(0, np.float64)
+    # work items: ranges of equal numbers of active particles to count (an inactive one
+    # costs nearly nothing: weight 1 against 32), of equal numbers of pairs to fill
+    active_before = np.zeros(len(x) + 1, np.int64)
+    np.cumsum(active.astype(np.int64) * 32, out=active_before[1:])
     counts = _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc,
                      h, kernel_code, True, empty_i, empty_i, empty_f, empty_f, empty_f,
-                     empty_f, active)
+                     empty_f, active, work_blocks(active_before, BLOCKS))
     start = np.zeros(len(x) + 1, np.int64)
     np.cumsum(counts, out=start[1:])
     npairs = int(start[-1])
@@ -192,5 +198,5 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
     w = np.empty(npairs, np.float64)
     f = np.empty(npairs, np.float64)
     _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h,
-            kernel_code, False, start, nbr, rx, ry, w, f, active)
+            kernel_code, False, start, nbr, rx, ry, w, f, active, work_blocks(start, BLOCKS))
     return PairList(start, nbr, rx, ry, w, f, h)

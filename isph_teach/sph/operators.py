@@ -18,7 +18,7 @@ The same operators as sparse matrices are built in :mod:`isph_teach.pressure.mat
 import numpy as np
 from numba import njit, prange
 
-from ..jit import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from ..jit import BLOCKS, JIT_FLAGS, PARALLEL_JIT_FLAGS, work_blocks
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -26,16 +26,18 @@ def _gradient(start, nbr, rx, ry, f, vol, p, sign):
     n = len(start) - 1
     gx = np.zeros(n)
     gy = np.zeros(n)
-    for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            c = vol[j] * (p[j] + sign * p[i]) * f[k]
-            sx += c * rx[k]
-            sy += c * ry[k]
-        gx[i] = sx
-        gy[i] = sy
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            sx = 0.0
+            sy = 0.0
+            for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+                j = np.uint64(nbr[k])
+                c = vol[j] * (p[j] + sign * p[i]) * f[k]
+                sx += c * rx[k]
+                sy += c * ry[k]
+            gx[i] = sx
+            gy[i] = sy
     return gx, gy
 
 
@@ -43,14 +45,16 @@ def _gradient(start, nbr, rx, ry, f, vol, p, sign):
 def _divergence(start, nbr, rx, ry, f, vol, ux, uy, sign, include):
     n = len(start) - 1
     d = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            if not include[j]:
-                continue
-            s += vol[j] * f[k] * ((ux[j] + sign * ux[i]) * rx[k] + (uy[j] + sign * uy[i]) * ry[k])
-        d[i] = s
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            s = 0.0
+            for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+                j = np.uint64(nbr[k])
+                if not include[j]:
+                    continue
+                s += vol[j] * f[k] * ((ux[j] + sign * ux[i]) * rx[k] + (uy[j] + sign * uy[i]) * ry[k])
+            d[i] = s
     return d
 
 
@@ -59,13 +63,15 @@ def _laplacian(start, nbr, f, vol, p, include):
     # r_ij . grad W_ij / |r_ij|^2 = W'(r)/r = f
     n = len(start) - 1
     out = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            if include[j]:
-                s += 2.0 * vol[j] * (p[i] - p[j]) * f[k]
-        out[i] = s
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            s = 0.0
+            for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+                j = np.uint64(nbr[k])
+                if include[j]:
+                    s += 2.0 * vol[j] * (p[i] - p[j]) * f[k]
+            out[i] = s
     return out
 
 
@@ -132,18 +138,20 @@ def _delta_momentum(start, nbr, rx, ry, f, vol, ux, uy, p, rho, alpha_sigma):
     n = len(start) - 1
     ax = np.zeros(n)
     ay = np.zeros(n)
-    for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            pij = velocity_projection(ux[j] - ux[i], uy[j] - uy[i], rx[k], ry[k])
-            uref = reference_velocity(p[i], p[j], rho)
-            c = vol[j] * uref * pij * f[k]
-            sx += c * rx[k]
-            sy += c * ry[k]
-        ax[i] = alpha_sigma * sx
-        ay[i] = alpha_sigma * sy
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            sx = 0.0
+            sy = 0.0
+            for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+                j = np.uint64(nbr[k])
+                pij = velocity_projection(ux[j] - ux[i], uy[j] - uy[i], rx[k], ry[k])
+                uref = reference_velocity(p[i], p[j], rho)
+                c = vol[j] * uref * pij * f[k]
+                sx += c * rx[k]
+                sy += c * ry[k]
+            ax[i] = alpha_sigma * sx
+            ay[i] = alpha_sigma * sy
     return ax, ay
 
 
@@ -163,24 +171,26 @@ def _moment_matrix(start, rx, ry, f, vol_nbr):
     # B_i = sum_j omega_j grad W_ij (x) r_ji = -sum_j omega_j f r_ij (x) r_ij; returns B^-1
     n = len(start) - 1
     out = np.zeros((n, 4))
-    for i in prange(n):
-        b11 = 0.0
-        b12 = 0.0
-        b22 = 0.0
-        for k in range(start[i], start[i + 1]):
-            c = -vol_nbr[k] * f[k]
-            b11 += c * rx[k] * rx[k]
-            b12 += c * rx[k] * ry[k]
-            b22 += c * ry[k] * ry[k]
-        det = b11 * b22 - b12 * b12
-        if det > 0.1:  # well-posed support; otherwise keep the plain operator
-            out[i, 0] = b22 / det
-            out[i, 1] = -b12 / det
-            out[i, 2] = -b12 / det
-            out[i, 3] = b11 / det
-        else:
-            out[i, 0] = 1.0
-            out[i, 3] = 1.0
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            b11 = 0.0
+            b12 = 0.0
+            b22 = 0.0
+            for k in range(start[i], start[i + 1]):
+                c = -vol_nbr[k] * f[k]
+                b11 += c * rx[k] * rx[k]
+                b12 += c * rx[k] * ry[k]
+                b22 += c * ry[k] * ry[k]
+            det = b11 * b22 - b12 * b12
+            if det > 0.1:  # well-posed support; otherwise keep the plain operator
+                out[i, 0] = b22 / det
+                out[i, 1] = -b12 / det
+                out[i, 2] = -b12 / det
+                out[i, 3] = b11 / det
+            else:
+                out[i, 0] = 1.0
+                out[i, 3] = 1.0
     return out
 
 
@@ -206,15 +216,17 @@ def gradient_minus_renormalised(pairs, vol, p, L=None):
 def _shepard(start, nbr, w, vol, p, w0, include):
     n = len(start) - 1
     out = np.zeros(n)
-    for i in prange(n):
-        num = vol[i] * w0 * p[i]
-        den = vol[i] * w0
-        for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
-            j = np.uint64(nbr[k])
-            if include[j]:
-                num += vol[j] * w[k] * p[j]
-                den += vol[j] * w[k]
-        out[i] = num / den
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            num = vol[i] * w0 * p[i]
+            den = vol[i] * w0
+            for k in range(np.uint64(start[i]), np.uint64(start[i + 1])):
+                j = np.uint64(nbr[k])
+                if include[j]:
+                    num += vol[j] * w[k] * p[j]
+                    den += vol[j] * w[k]
+            out[i] = num / den
     return out
 
 
@@ -231,12 +243,14 @@ def shepard_average(pairs, vol, p, w0, include):
 def _kernel_sum(start, nbr, w, vol, w0, include):
     n = len(start) - 1
     out = np.zeros(n)
-    for i in prange(n):
-        s = vol[i] * w0
-        for k in range(start[i], start[i + 1]):
-            if include[nbr[k]]:
-                s += vol[nbr[k]] * w[k]
-        out[i] = s
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            s = vol[i] * w0
+            for k in range(start[i], start[i + 1]):
+                if include[nbr[k]]:
+                    s += vol[nbr[k]] * w[k]
+            out[i] = s
     return out
 
 
@@ -249,11 +263,13 @@ def kernel_sum(pairs, vol, w0, include):
 def _position_divergence(start, nbr, rx, ry, f, vol):
     n = len(start) - 1
     out = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            s -= vol[nbr[k]] * f[k] * (rx[k] * rx[k] + ry[k] * ry[k])
-        out[i] = s
+    blocks = work_blocks(start, BLOCKS)
+    for b in prange(len(blocks) - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            s = 0.0
+            for k in range(start[i], start[i + 1]):
+                s -= vol[nbr[k]] * f[k] * (rx[k] * rx[k] + ry[k] * ry[k])
+            out[i] = s
     return out
 
 
