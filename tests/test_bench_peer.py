@@ -24,23 +24,58 @@ def test_front_errors_zero_on_the_reference_and_grow_with_an_offset():
     reference_or_skip("martin-moyce-2.25in")
     _, mm = load_reference("martin-moyce-2.25in")
     T, Z = np.r_[0.0, mm[:, 0]], np.r_[1.0, mm[:, 1]]
-    rel, _ = peer.front_errors(T, Z)
-    assert rel == pytest.approx(0.0, abs=1e-12)
-    rel2, dz2 = peer.front_errors(T, 1.1 * Z)
+    rel, dz, _ = peer.front_errors(T, Z)
+    assert rel == pytest.approx(0.0, abs=1e-12) and dz == pytest.approx(0.0, abs=1e-12)
+    rel2, dz_mm, dz2 = peer.front_errors(T, 1.1 * Z)
     assert rel2 == pytest.approx(0.1, rel=1e-9)
+    assert dz_mm == pytest.approx(0.1 * mm[:, 1][mm[:, 0] <= 2.8].max(), rel=1e-9)
     assert dz2 > 0
 
 
-def test_choose_takes_the_fastest_run_no_less_accurate_than_the_peer():
-    p = dict(front_vs_martin_moyce_relative_max=0.2, front_vs_mps_max_abs_dZ=0.3)
-    rows = [dict(tolerance=1e-8, wall_seconds=10, front_vs_martin_moyce_relative_max=0.1,
-                 front_vs_mps_max_abs_dZ=0.1),
-            dict(tolerance=1e-4, wall_seconds=5, front_vs_martin_moyce_relative_max=0.15,
-                 front_vs_mps_max_abs_dZ=0.2),
-            dict(tolerance=1e-2, wall_seconds=1, front_vs_martin_moyce_relative_max=0.3,
-                 front_vs_mps_max_abs_dZ=0.1)]
+def test_choose_takes_the_fastest_run_as_accurate_as_the_peer_within_a_spacing():
+    # the peer's spacing is 0.03 m in a 1.02 m column: 0.0294 in Z
+    p = dict(front_vs_martin_moyce_max_abs_dZ=0.2, front_vs_mps_max_abs_dZ=0.1, dx=0.03,
+             column_width=1.02)
+
+    def row(tol, loop, mm, mps, dt="", status="completed"):
+        return dict(tolerance=tol, loop_seconds=loop, wall_seconds=10 * loop, dt=dt,
+                    status=status, front_vs_martin_moyce_max_abs_dZ=mm,
+                    front_vs_mps_max_abs_dZ=mps)
+    rows = [row(1e-8, 10, 0.1, 0.1),
+            row(1e-4, 5, 0.22, 0.12),           # worse, but within one spacing: as accurate
+            row(1e-2, 1, 0.25, 0.1),            # more than a spacing worse
+            row(1e-2, 0.5, 0.1, 0.1, status="failed: diverged")]
     assert peer.choose(rows, p)["tolerance"] == 1e-4
     assert peer.choose(rows[2:], p) is None
+    rows.append(row(1e-2, 3, 0.1, 0.1, dt=0.001))
+    assert peer.choose(rows, p, dt=0.001)["loop_seconds"] == 3
+    assert peer.choose(rows, p)["loop_seconds"] == 3     # by loop time, not wall time
+
+
+def test_timing_is_refused_while_other_processes_keep_the_cores_busy():
+    import os
+    import subprocess
+    import sys
+    assert peer.wait_for_quiet(0.0, threshold=1.01, probe=0.2) <= 1.0
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+                for _ in range(os.cpu_count() or 1)]
+    try:
+        with pytest.raises(peer.CoresBusy, match="nothing was written"):
+            peer.wait_for_quiet(1.0, threshold=0.5, probe=0.3)
+    finally:
+        for sp in spinners:
+            sp.kill()
+            sp.wait()
+
+
+def test_pysph_runs_with_passive_openmp_threads_and_the_swept_step():
+    env = peer.pysph_env("/tmp/peer-venv-absent", threads=2)
+    assert env["OMP_WAIT_POLICY"] == "PASSIVE" and env["OMP_NUM_THREADS"] == "2"
+    cmd = peer.pysph_command("/v/bin/python", "/o", 0.7, "sisph", 0.0025, openmp=False)
+    assert cmd[:3] == ["/v/bin/pysph", "run", "dam_break_2d"] and "--openmp" not in cmd
+    assert cmd[cmd.index("--timestep") + 1] == "0.0025"
+    assert cmd[cmd.index("--pfreq") + 1] == "8"        # a file every 0.02 s
+    assert "--openmp" in peer.pysph_command("/v/bin/python", "/o", 0.7, "wcsph")
 
 
 def test_suite_skips_cleanly_without_the_peer_environment(tmp_path, capsys):

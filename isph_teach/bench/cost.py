@@ -21,7 +21,8 @@ CASES = {
 RESOLUTIONS = [16, 32, 64]
 FULL_RESOLUTIONS = [16, 32, 64, 128]
 COLUMNS = ("case", "scheme", "resolution", "rtol", "n_fluid", "n_wall", "steps", "threads",
-           "us_per_particle_step", "us_neighbours", "us_operators", "us_ppe_solve", "us_rest",
+           "us_per_fluid_particle_step", "us_per_total_particle_step", "us_neighbours",
+           "us_operators", "us_ppe_solve", "us_rest",
            "ppe_iterations_mean", "ppe_method", "ppe_preconditioner", "compile_seconds",
            "wall_seconds")
 LOOSER_RTOLS = (1e-6, 1e-4)   # extra delta-isph dambreak points at the largest resolution
@@ -45,7 +46,9 @@ def measure(case, scheme, resolution, threads, rtol=None):
                                                               "ppe_solve")}
     total = s["wall_seconds"] * scale
     return dict(case=case, scheme=scheme, resolution=resolution, rtol=solver.rtol, n_fluid=n,
-                n_wall=s["n_wall"], steps=steps, threads=threads, us_per_particle_step=total,
+                n_wall=s["n_wall"], steps=steps, threads=threads,
+                us_per_fluid_particle_step=total,
+                us_per_total_particle_step=total * n / max(n + s["n_wall"], 1),
                 us_neighbours=phases["neighbours"], us_operators=phases["operators"],
                 us_ppe_solve=phases["ppe_solve"], us_rest=total - sum(phases.values()),
                 ppe_iterations_mean=s["ppe_iterations_mean"], ppe_method=s["ppe_method"],
@@ -61,8 +64,20 @@ def growth_exponents(rows):
         if len(pts) < 2:
             continue
         n = np.log([p["n_fluid"] for p in pts])
-        t = np.log([p["us_per_particle_step"] * p["n_fluid"] for p in pts])
+        t = np.log([p["us_per_fluid_particle_step"] * p["n_fluid"] for p in pts])
         out[key] = float(np.polyfit(n, t, 1)[0])
+    return out
+
+
+def thread_scaling(rows):
+    """Time with 1 thread / time with the most threads, per (case, scheme, resolution,
+    rtol) measured at both."""
+    out = {}
+    for key in dict.fromkeys((r["case"], r["scheme"], r["resolution"], r["rtol"]) for r in rows):
+        pts = {r["threads"]: r["us_per_fluid_particle_step"] for r in rows
+               if (r["case"], r["scheme"], r["resolution"], r["rtol"]) == key}
+        if 1 in pts and max(pts) > 1:
+            out[key] = (max(pts), pts[1] / pts[max(pts)])
     return out
 
 
@@ -79,11 +94,11 @@ def plot(rows, path):
                 continue
             for threads in sorted({p["threads"] for p in pts}):
                 q = [p for p in pts if p["threads"] == threads]
-                ax.plot([p["n_fluid"] for p in q], [p["us_per_particle_step"] for p in q],
+                ax.plot([p["n_fluid"] for p in q], [p["us_per_fluid_particle_step"] for p in q],
                         "o-", label=f"{scheme}, {threads} thr")
         ax.set_xscale("log")
         ax.set_xlabel("fluid particles N")
-        ax.set_ylabel("µs per particle-step")
+        ax.set_ylabel("µs per fluid particle-step")
         ax.set_title(f"{case}: total")
         ax.legend(fontsize=7)
         big = max(r["resolution"] for r in rows if r["case"] == case)
@@ -109,6 +124,7 @@ def main(args):
     from .results import header, write_csv, write_machine
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
+    load = os.getloadavg()[0]
     cases = args.cases or list(CASES)
     resolutions = FULL_RESOLUTIONS if args.full else RESOLUTIONS
     if args.quick:
@@ -127,7 +143,7 @@ def main(args):
                     row = measure(case, scheme, res, threads)
                     rows.append(row)
                     print(f"{case} {scheme} res {res} threads {threads}: "
-                          f"{row['us_per_particle_step']:.2f} µs/particle-step "
+                          f"{row['us_per_fluid_particle_step']:.2f} µs/particle-step "
                           f"(solve {row['us_ppe_solve']:.2f}, operators "
                           f"{row['us_operators']:.2f}, neighbours {row['us_neighbours']:.2f})",
                           flush=True)
@@ -137,13 +153,19 @@ def main(args):
                 row = measure("dambreak", "delta-isph", max(resolutions), threads, rtol)
                 rows.append(row)
                 print(f"dambreak delta-isph res {max(resolutions)} rtol {rtol:g} threads "
-                      f"{threads}: {row['us_per_particle_step']:.2f} µs/particle-step",
+                      f"{threads}: {row['us_per_fluid_particle_step']:.2f} µs/particle-step",
                       flush=True)
     k = growth_exponents([r for r in rows if r["rtol"] == SolverSettings().rtol])
     lines = header("cost suite", machine, args.argv,
-                   f"numba {machine['numba']}; the first step of each run (compilation) excluded")
+                   f"numba {machine['numba']}, threading layer {machine['threading_layer']}; "
+                   f"the first step of each run (compilation) excluded; µs per fluid "
+                   f"particle-step = wall seconds / steps / fluid particles (per total: / all "
+                   f"particles, walls included); load average before {load:.2f}")
     lines += [f"growth: {case} {scheme} {threads} thread(s): time per step ~ N^{v:.3f}"
               for (case, scheme, threads), v in k.items()]
+    lines += [f"threads: {case} {scheme} resolution {res} rtol {rtol:g}: speed-up with {m} "
+              f"threads {speed:.2f} (time on 1 thread / time on {m})"
+              for (case, scheme, res, rtol), (m, speed) in thread_scaling(rows).items()]
     path = write_csv(os.path.join(args.out, "cost.csv"), COLUMNS, rows, lines)
     plot(rows, os.path.join(args.out, "cost.png"))
     write_machine(args.out, machine)

@@ -29,6 +29,18 @@ def git_commit():
         return "unknown"
 
 
+def _threading_layer():
+    """The layer numba's parallel loops run on (it is chosen at the first parallel loop)."""
+    import numba
+    import numpy as np
+    from ..sph.neighbours import find_pairs
+    find_pairs(np.zeros(2), np.array([0.0, 1.0]), 1.0)     # runs a parallel loop
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return "none"
+
+
 def describe():
     import numba
     import numpy
@@ -37,6 +49,7 @@ def describe():
         "cpu": cpu_model(),
         "cores": os.cpu_count(),
         "numba_threads": numba.config.NUMBA_NUM_THREADS,
+        "threading_layer": _threading_layer(),
         "python": platform.python_version(),
         "numpy": numpy.__version__,
         "scipy": scipy.__version__,

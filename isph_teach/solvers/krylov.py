@@ -15,6 +15,7 @@ Threads: the sparse products (most of the time) run over row blocks in parallel;
 row is one thread's sum in a fixed order, and the dot products are serial, so iterates are
 the same bit for bit whatever the number of threads (:mod:`isph_teach.jit`).
 """
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -52,6 +53,28 @@ def _product(row_start, row_end, cols, data, shift, x, out, bounds):
 def _matvec(row_start, row_end, cols, data, s, x, out, bounds):
     """out = (A + s 1 1^T / n) x."""
     _product(row_start, row_end, cols, data, _gauge_shift(s, x), x, out, bounds)
+
+
+@njit(**JIT_FLAGS)
+def _product_dots(row_start, row_end, cols, data, s, x, out, w, bounds):
+    """out = (A + s 1 1^T / n) x and (out . out, out . w). On one thread in a single pass
+    (the dots ride along with the product); on more, the parallel product, then the dots
+    in a serial pass. The sums are the same, in the same order, either way."""
+    if numba.get_num_threads() > 1:
+        _matvec(row_start, row_end, cols, data, s, x, out, bounds)
+        return _dot2(out, out, w)
+    shift = _gauge_shift(s, x)
+    oo = 0.0
+    ow = 0.0
+    for i in range(len(out)):
+        acc = 0.0
+        for k in range(row_start[i], row_end[i]):
+            acc += data[k] * x[cols[k]]
+        o = acc + shift
+        out[i] = o
+        oo += o * o
+        ow += o * w[i]
+    return oo, ow
 
 
 @njit(**JIT_FLAGS)
@@ -196,9 +219,9 @@ def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol
               history):
     """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
     place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
-    or omega vanished). The two products a step run in parallel (:func:`_product`); the
-    dot products are serial passes, and those of the vector updates ride along with them
-    (each update with its norm)."""
+    or omega vanished). The dot products are serial and ride along with the passes that
+    produce their vectors (each update with its norm; each product with its dots on one
+    thread, :func:`_product_dots`), the products run in parallel on more."""
     n = len(b)
     bounds = product_blocks(row_start, row_end)
     v = np.zeros(n)
@@ -226,8 +249,7 @@ def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
         precondition(inv_diag, agg, cinv, p, phat, rc, ec)
-        _matvec(row_start, row_end, cols, data, s, phat, v, bounds)
-        rv = _dot(v, rhat)
+        _, rv = _product_dots(row_start, row_end, cols, data, s, phat, v, rhat, bounds)
         if rv == 0.0:
             return it - 1, 2
         alpha = rho_new / rv
@@ -243,8 +265,7 @@ def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol
             history[it - 1] = sn
             return it, 0
         precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
-        _matvec(row_start, row_end, cols, data, s, shat, t, bounds)
-        tt, tsv = _dot2(t, t, sv)
+        tt, tsv = _product_dots(row_start, row_end, cols, data, s, shat, t, sv, bounds)
         if tt == 0.0:
             return it - 1, 2
         omega = tsv / tt
