@@ -15,7 +15,6 @@ Threads: the sparse products (most of the time) run over row blocks in parallel;
 row is one thread's sum in a fixed order, and the dot products are serial, so iterates are
 the same bit for bit whatever the number of threads (:mod:`isph_teach.jit`).
 """
-import numba
 import numpy as np
 from numba import njit, prange
 
@@ -56,11 +55,12 @@ def _matvec(row_start, row_end, cols, data, s, x, out, bounds):
 
 
 @njit(**JIT_FLAGS)
-def _product_dots(row_start, row_end, cols, data, s, x, out, w, bounds):
-    """out = (A + s 1 1^T / n) x and (out . out, out . w). On one thread in a single pass
-    (the dots ride along with the product); on more, the parallel product, then the dots
-    in a serial pass. The sums are the same, in the same order, either way."""
-    if numba.get_num_threads() > 1:
+def _product_dots(row_start, row_end, cols, data, s, x, out, w, bounds, fused):
+    """out = (A + s 1 1^T / n) x and (out . out, out . w). ``fused`` (for one thread): in a
+    single serial pass, the dots riding along with the product; otherwise the parallel
+    product, then the dots in a serial pass. The sums are the same, in the same order,
+    either way."""
+    if not fused:
         _matvec(row_start, row_end, cols, data, s, x, out, bounds)
         return _dot2(out, out, w)
     shift = _gauge_shift(s, x)
@@ -216,12 +216,12 @@ def pcg(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxi
 
 @njit(**JIT_FLAGS)
 def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter,
-              history):
+              history, fused=False):
     """Right-preconditioned BiCGSTAB (preconditioner as in :func:`pcg`); x is updated in
     place. Returns (iterations, status): 0 converged, 1 maxiter reached, 2 breakdown (rho
     or omega vanished). The dot products are serial and ride along with the passes that
     produce their vectors (each update with its norm; each product with its dots on one
-    thread, :func:`_product_dots`), the products run in parallel on more."""
+    thread, ``fused``: :func:`_product_dots`), the products run in parallel on more."""
     n = len(b)
     bounds = product_blocks(row_start, row_end)
     v = np.zeros(n)
@@ -249,7 +249,8 @@ def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol
         for i in range(n):
             p[i] = r[i] + beta * (p[i] - omega * v[i])
         precondition(inv_diag, agg, cinv, p, phat, rc, ec)
-        _, rv = _product_dots(row_start, row_end, cols, data, s, phat, v, rhat, bounds)
+        _, rv = _product_dots(row_start, row_end, cols, data, s, phat, v, rhat, bounds,
+                              fused)
         if rv == 0.0:
             return it - 1, 2
         alpha = rho_new / rv
@@ -265,7 +266,8 @@ def pbicgstab(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol
             history[it - 1] = sn
             return it, 0
         precondition(inv_diag, agg, cinv, sv, shat, rc, ec)
-        tt, tsv = _product_dots(row_start, row_end, cols, data, s, shat, t, sv, bounds)
+        tt, tsv = _product_dots(row_start, row_end, cols, data, s, shat, t, sv, bounds,
+                                fused)
         if tt == 0.0:
             return it - 1, 2
         omega = tsv / tt

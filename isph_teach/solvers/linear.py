@@ -8,6 +8,7 @@ scipy reports). Nothing here raises on non-convergence: the caller decides.
 """
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -261,6 +262,7 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
     hist = np.zeros(int(settings.maxiter))
     kernel = pcg if method == "numba-cg" else pbicgstab
+    extra = () if kernel is pcg else (numba.get_num_threads() == 1,)   # BiCGSTAB: fused dots
     b = np.ascontiguousarray(b, np.float64)
     # the iteration runs on the rows left once the known zeros are out (p = 0 rows:
     # identical iterates, shorter vectors), with 16-bit column numbers when they fit (the
@@ -274,7 +276,7 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     xr = x[rows]
     iterations, status = kernel(row_start, row_end, cols, data, float(s), b[rows], xr,
                                 inv[rows], agg[rows], cinv, float(settings.rtol),
-                                int(settings.maxiter), hist)
+                                int(settings.maxiter), hist, *extra)
     x[rows] = xr
     # the true residual of the whole system, with the same compiled product (A @ x of a
     # _GaugedOperator is the same)
