@@ -21,9 +21,9 @@ inverted densely once per solve. For a closed box the gauge term ``s 1 1^T / n``
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from ..jit import JIT_FLAGS
+from ..jit import BLOCKS, JIT_FLAGS, PARALLEL_JIT_FLAGS, work_blocks
 from .jacobi import inverse_diagonal
 
 OMEGA = 0.7          # weight of the Jacobi part
@@ -73,28 +73,68 @@ def cell_aggregates(x, y, active, spacing, cell=CELL, max_coarse=MAX_COARSE):
 
 
 @njit(**JIT_FLAGS)
+def _rows_by_aggregate(indptr, agg, nc):
+    """The rows of each aggregate in increasing order (``rows[start[c]:start[c+1]]``), and
+    the cumulative number of matrix entries of the aggregates (their work)."""
+    n = len(agg)
+    start = np.zeros(nc + 1, np.int64)
+    entries = np.zeros(nc + 1, np.int64)
+    for i in range(n):
+        if agg[i] >= 0:
+            start[agg[i] + 1] += 1
+            entries[agg[i] + 1] += indptr[i + 1] - indptr[i]
+    for c in range(nc):
+        start[c + 1] += start[c]
+        entries[c + 1] += entries[c]
+    rows = np.empty(start[nc], np.int64)
+    fill = start[:-1].copy()
+    for i in range(n):
+        c = agg[i]
+        if c >= 0:
+            rows[fill[c]] = i
+            fill[c] += 1
+    return start, rows, entries
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def _coarse_rows(indptr, indices, data, agg, start, rows, ac, diag, bounds):
+    """Row c of A_c and the diagonal of A on the rows of aggregate c, for the aggregates
+    of each block of ``bounds`` in parallel. Each A_c[c, d] sums its entries in the order
+    of the rows, then of their entries: the order of a serial pass over A."""
+    for b in prange(len(bounds) - 1):
+        for c in range(bounds[b], bounds[b + 1]):
+            for q in range(start[c], start[c + 1]):
+                i = rows[q]
+                # unsigned: no negative-index fix-up on agg[...] (see krylov)
+                for k in range(np.uint64(indptr[i]), np.uint64(indptr[i + 1])):
+                    j = np.uint64(indices[k])
+                    if j == np.uint64(i):
+                        diag[i] += data[k]
+                    cj = agg[j]
+                    if cj >= 0:
+                        ac[c, cj] += data[k]
+
+
+@njit(**JIT_FLAGS)
 def coarse_matrix(indptr, indices, data, agg, nc, s):
-    """Dense A_c = P^T (A + s 1 1^T / n) P, and the diagonal of A (one pass over A)."""
+    """Dense A_c = P^T (A + s 1 1^T / n) P, and the diagonal of A (one pass over A, the
+    aggregates in parallel)."""
     n = len(indptr) - 1
     ac = np.zeros((nc, nc))
-    size = np.zeros(nc)
     diag = np.zeros(n)
-    for i in range(n):
-        ci = agg[i]
-        if ci >= 0:
-            size[ci] += 1.0
-        # unsigned: no negative-index fix-up on agg[...] (see krylov_numba)
-        for k in range(np.uint64(indptr[i]), np.uint64(indptr[i + 1])):
-            j = np.uint64(indices[k])
-            if j == np.uint64(i):
-                diag[i] += data[k]
-            cj = agg[j]
-            if ci >= 0 and cj >= 0:
-                ac[ci, cj] += data[k]
+    start, rows, entries = _rows_by_aggregate(indptr, agg, nc)
+    if nc:
+        _coarse_rows(indptr, indices, data, agg, start, rows, ac, diag,
+                     work_blocks(entries, BLOCKS))
+    for i in range(n):             # the diagonal of the rows outside every aggregate
+        if agg[i] < 0:
+            for k in range(indptr[i], indptr[i + 1]):
+                if indices[k] == i:
+                    diag[i] += data[k]
     if s != 0.0:
         for a in range(nc):
             for b in range(nc):
-                ac[a, b] += s * size[a] * size[b] / n
+                ac[a, b] += s * (start[a + 1] - start[a]) * (start[b + 1] - start[b]) / n
     return ac, diag
 
 
