@@ -17,6 +17,9 @@ from .jacobi import inverse_diagonal
 from .krylov import pbicgstab, pcg, reduced_system, residual
 from .two_level import TwoLevel
 
+# below this many matrix entries BiCGSTAB's products run serially whatever the threads:
+# waking a thread twice an iteration then costs more than the product's second half
+PARALLEL_MIN_ENTRIES = 100_000
 METHODS = ("auto", "cg", "bicgstab", "gmres", "direct", "numba", "numba-cg", "numba-bicgstab")
 PRECONDITIONERS = ("auto", "jacobi", "two-level", "ilu", "none")
 
@@ -262,7 +265,10 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
     hist = np.zeros(int(settings.maxiter))
     kernel = pcg if method == "numba-cg" else pbicgstab
-    extra = () if kernel is pcg else (numba.get_num_threads() == 1,)   # BiCGSTAB: fused dots
+    # BiCGSTAB's products in parallel only when there are threads and the matrix is large
+    # enough to pay for waking them twice an iteration (data/bench/README.md)
+    extra = () if kernel is pcg else (numba.get_num_threads() == 1
+                                       or len(data) < PARALLEL_MIN_ENTRIES,)
     b = np.ascontiguousarray(b, np.float64)
     # the iteration runs on the rows left once the known zeros are out (p = 0 rows:
     # identical iterates, shorter vectors), with 16-bit column numbers when they fit (the
