@@ -33,7 +33,8 @@ def test_front_errors_zero_on_the_reference_and_grow_with_an_offset():
 
 
 def test_choose_takes_the_fastest_run_as_accurate_as_the_peer_within_a_spacing():
-    # the peer's spacing is 0.03 m in a 1.02 m column: 0.0294 in Z
+    # the peer's spacing is 0.03 m in a 1.02 m column: 0.0294 in Z; accuracy is judged
+    # against the MPS front, the distance from Martin & Moyce is reported beside
     p = dict(front_vs_martin_moyce_max_abs_dZ=0.2, front_vs_mps_max_abs_dZ=0.1, dx=0.03,
              column_width=1.02)
 
@@ -42,10 +43,11 @@ def test_choose_takes_the_fastest_run_as_accurate_as_the_peer_within_a_spacing()
                     status=status, front_vs_martin_moyce_max_abs_dZ=mm,
                     front_vs_mps_max_abs_dZ=mps)
     rows = [row(1e-8, 10, 0.1, 0.1),
-            row(1e-4, 5, 0.22, 0.12),           # worse, but within one spacing: as accurate
-            row(1e-2, 1, 0.25, 0.1),            # more than a spacing worse
+            row(1e-4, 5, 0.4, 0.12),            # worse, but within one spacing of MPS
+            row(1e-2, 1, 0.1, 0.14),            # more than a spacing further from MPS
             row(1e-2, 0.5, 0.1, 0.1, status="failed: diverged")]
     assert peer.choose(rows, p)["tolerance"] == 1e-4
+    assert not peer.as_close_to_experiment(rows[1], p) and peer.as_close_to_experiment(rows[0], p)
     assert peer.choose(rows[2:], p) is None
     rows.append(row(1e-2, 3, 0.1, 0.1, dt=0.001))
     assert peer.choose(rows, p, dt=0.001)["loop_seconds"] == 3

@@ -22,8 +22,10 @@ The protocol (each point measured, none assumed):
   floor, + dx/2) from the wall behind the column, **normalised by each code's true column
   width a** (PySPH's particle span + one spacing), Z = x / a, T = t sqrt(2 g / a); compared
   with Martin & Moyce 2.25 in and Koshizuka & Oka's MPS front (largest |dZ|, T <= 2.8).
-  **Equal accuracy** means both errors no larger than PySPH's plus one PySPH particle
-  spacing (dx / a in Z): differences below one spacing are not resolved.
+  **Equal accuracy** means a distance from the MPS front (the same idealised problem as
+  both codes solve; Martin & Moyce's measured front lags it by up to 20 %) no larger than
+  PySPH's plus one PySPH particle spacing (dx / a in Z): differences below one spacing are
+  not resolved. Whether the row is as close to Martin & Moyce too is stated beside.
 * **No report from busy cores**: before each timed run the suite waits up to ``WAIT`` s
   for the cores to be idle (other processes below ``BUSY_LIMIT`` of the CPU); if they do
   not become idle it stops with a message and writes nothing.
@@ -214,11 +216,24 @@ def settings(rtols, cfls, default_cfl=0.3):
 
 
 def as_accurate(row, peer):
-    """Whether ``row``'s front errors (|dZ| vs Martin & Moyce and vs the MPS front) are no
-    larger than ``peer``'s plus one of the peer's particle spacings (dx / a in Z)."""
+    """Whether ``row``'s front is as accurate as ``peer``'s: its largest |dZ| from the MPS
+    front no larger than the peer's plus one of the peer's particle spacings (dx / a in Z).
+
+    The MPS front (Koshizuka & Oka 1996) solves the same idealised problem as both codes
+    (an instantly removed gate, no wall friction); Martin & Moyce's measured front lags it
+    by up to 20 % early on (the gate, the experiment), so a smaller distance from it is not
+    a smaller error. That distance is reported beside (:func:`as_close_to_experiment`)."""
+    return _within(row, peer, "front_vs_mps_max_abs_dZ")
+
+
+def as_close_to_experiment(row, peer):
+    """The same test against Martin & Moyce's measured front."""
+    return _within(row, peer, "front_vs_martin_moyce_max_abs_dZ")
+
+
+def _within(row, peer, key):
     slack = peer["dx"] / peer["column_width"]
-    return all(math.isfinite(row[k]) and row[k] <= peer[k] + slack
-               for k in ("front_vs_martin_moyce_max_abs_dZ", "front_vs_mps_max_abs_dZ"))
+    return math.isfinite(row[key]) and row[key] <= peer[key] + slack
 
 
 def choose(ours, peer, dt=None):
@@ -491,8 +506,10 @@ def main(args):
         f"(particle span + dx {ref['dx']:.4g} m), {ref['particles']} particles",
         f"ours: dambreak resolution {RESOLUTION} column_width 1 tank_length 4 t_end "
         f"{t_end}, delta-isph, {threads} numba thread(s) unless the row says 1",
-        f"fronts normalised by each code's own column width; equal accuracy = both |dZ| "
-        f"errors <= PySPH's + one PySPH spacing ({slack:.3f} in Z)",
+        f"fronts normalised by each code's own column width; equal accuracy = max |dZ| "
+        f"from the MPS front <= PySPH's + one PySPH spacing ({slack:.3f} in Z); PySPH's "
+        f"max |dZ| from MPS {ref['front_vs_mps_max_abs_dZ']:.3f}, from Martin & Moyce "
+        f"{ref['front_vs_martin_moyce_max_abs_dZ']:.3f}",
         f"reference: {_describe(ref)}: loop {ref['loop_seconds']:.2f} s"]
     for name, b in (("at equal accuracy", best), ("at PySPH's own 1 ms step", best_1ms)):
         if b is None:
@@ -505,7 +522,11 @@ def main(args):
             f"{_ratio(ref, b, 'loop_seconds'):.2f}x PySPH by loop time "
             f"({_ratio(ref, b, 'wall_seconds'):.2f}x by wall time)"
             + (f"; on 1 thread loop {one['loop_seconds']:.2f} s -> "
-               f"{_ratio(ref, one, 'loop_seconds'):.2f}x" if one else ""))
+               f"{_ratio(ref, one, 'loop_seconds'):.2f}x" if one else "")
+            + f"; max |dZ| from MPS {b['front_vs_mps_max_abs_dZ']:.3f}, from Martin & Moyce "
+              f"{b['front_vs_martin_moyce_max_abs_dZ']:.3f} ("
+            + ("also" if as_close_to_experiment(b, ref) else "NOT")
+            + " within one spacing of PySPH's)")
     os.makedirs(args.out, exist_ok=True)
     write_csv(os.path.join(args.out, "peer.csv"), COLUMNS, rows, lines)
     write_fronts(rows, os.path.join(args.out, "peer_front.csv"))
