@@ -5,14 +5,16 @@ committed results in ``data/bench/`` are refreshed only with ``--out data/bench`
 
 * ``stability`` — where each scheme stays bounded, scanning CFL, delta, alpha, resolution
   and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);
-* ``cost`` — microseconds per particle-step, split by phase, against N (:mod:`.cost`);
+* ``cost`` — microseconds per fluid (and per total) particle-step, split by phase, against
+  N and on 1 and all threads (:mod:`.cost`);
 * ``ppe`` — iterations and time to a tolerance for each pressure system, solver and
   preconditioner on one particle configuration (:mod:`.ppe`);
 * ``tradeoff`` — error versus wall time across resolution, CFL and PPE tolerance, with the
   Pareto front of each case (:mod:`.tradeoff`);
-* ``peer`` — the dam break against PySPH 1.0b2's SISPH (OpenMP) in its own environment
-  (``--setup-peer`` makes ``.peer-venv``): wall time per simulated second and both fronts
-  against the experiments (:mod:`.peer`).
+* ``peer`` — the dam break against PySPH 1.0b2 (SISPH at four steps and WCSPH, serial and
+  OpenMP) in its own environment (``--setup-peer`` makes ``.peer-venv``): loop time per
+  simulated second at equal front accuracy, and both fronts against the references; it
+  refuses to report from busy cores (:mod:`.peer`).
 
 Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
 """
