@@ -17,14 +17,24 @@ np.savez(sys.argv[5], x=s.x, y=s.y, ux=s.ux, uy=s.uy, p=s.p, steps=len(r.history
 """
 
 
-@pytest.mark.parametrize("scene, scheme, res, t_end", [
-    ("dambreak", "delta-isph", 16, 0.1), ("spheric2", "brookshaw-isph", 10, 0.2),
-    ("taylor-green", "isph", 20, 0.05)])
-def test_one_and_two_threads_give_the_same_run(tmp_path, scene, scheme, res, t_end):
+CASES = [("dambreak", "delta-isph", 16, 0.1), ("spheric2", "brookshaw-isph", 10, 0.2),
+         ("taylor-green", "isph", 20, 0.05),
+         # 140k matrix entries: BiCGSTAB's products run in parallel (PARALLEL_MIN_ENTRIES)
+         ("dambreak", "delta-isph", 32, 0.01)]
+
+
+# OpenMP too: TBB's idle thread often wakes too late to take a share of a short loop, so a
+# parallel reduction there gave the serial sum in 48 of 50 trials and would go unseen;
+# OpenMP gives every thread its share every time
+@pytest.mark.parametrize("layer", ["default", "omp"])
+@pytest.mark.parametrize("scene, scheme, res, t_end", CASES)
+def test_one_and_two_threads_give_the_same_run(tmp_path, scene, scheme, res, t_end, layer):
     out = {}
     for threads in (1, 2):
         path = tmp_path / f"t{threads}.npz"
         env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+        if layer != "default":
+            env["NUMBA_THREADING_LAYER"] = layer
         subprocess.run([sys.executable, "-c", SCRIPT, scene, scheme, str(res), str(t_end),
                         str(path)], check=True, env=env, capture_output=True)
         out[threads] = np.load(path)
@@ -45,3 +55,19 @@ def test_parallel_loops_run_on_tbb_when_it_is_installed():
     out = subprocess.run([sys.executable, "-c", code], check=True, env=env,
                          capture_output=True, text=True).stdout.split()
     assert out[-1] == "tbb"
+
+
+@pytest.mark.parametrize("nblocks", [1, 3, 64, 1000])
+def test_work_blocks_cut_the_items_into_ranges_of_about_equal_work(nblocks):
+    from isph_teach.jit import work_blocks
+    rng = np.random.default_rng(1)
+    counts = rng.integers(0, 40, 500)
+    counts[:100] = 200                       # a heavy head, as the fluid is
+    offsets = np.r_[0, np.cumsum(counts)]
+    b = work_blocks(offsets, nblocks)
+    assert b[0] == 0 and b[-1] == 500 and np.all(np.diff(b) >= 0)
+    assert len(b) == min(nblocks, 500) + 1
+    work = np.array([offsets[e] - offsets[s] + (e - s) for s, e in zip(b[:-1], b[1:])])
+    assert work.sum() == offsets[-1] + 500
+    # each range is within one item's work of the equal share
+    assert np.all(np.abs(work - work.sum() / len(work)) <= counts.max() + 1)
