@@ -9,13 +9,12 @@ Threads: numba's parallel loops use ``NUMBA_NUM_THREADS`` threads (default: ever
 set that variable before starting Python, or call ``numba.set_num_threads(k)``. That is
 the only setting. Results do not depend on it: every parallel loop writes per-particle (or
 per-block) results, each computed by one thread in a fixed order, and sums over particles
-are taken serially or over fixed blocks in block order (tested bit for bit with 1 and 2
-threads).
+are serial (tested bit for bit with 1 and 2 threads, on TBB and on OpenMP).
 
 Threading layer: Intel TBB when it is installed (the ``tbb`` wheel, a dependency on x86-64),
 otherwise OpenMP. TBB wakes its threads in about 2 µs per parallel loop and lets idle ones
-sleep; OpenMP either sleeps (``OMP_WAIT_POLICY=passive``: 20-70 µs to wake, more than a
-sparse product takes) or spins (then slows the serial work between loops on a 2-core
+sleep; OpenMP either sleeps (``OMP_WAIT_POLICY=passive``: 5-70 µs to wake, up to a third
+of a sparse product) or spins (then slows the serial work between loops on a 2-core
 machine); data/bench/README.md has the measurements. The pip wheel puts ``libtbb`` in
 ``<prefix>/lib``, off the loader's path, where numba does not find it; :func:`_load_tbb`
 loads it from there first, so numba's own lookup by name succeeds.
@@ -60,6 +59,7 @@ def work_blocks(offsets, nblocks):
                 hi = mid
         bounds[b] = lo
     return bounds
+
 
 _TBB_NAMES = {"linux": "libtbb.so.12", "darwin": "libtbb.12.dylib"}
 
