@@ -71,3 +71,31 @@ def test_work_blocks_cut_the_items_into_ranges_of_about_equal_work(nblocks):
     assert work.sum() == offsets[-1] + 500
     # each range is within one item's work of the equal share
     assert np.all(np.abs(work - work.sum() / len(work)) <= counts.max() + 1)
+
+
+ORDER_SCRIPT = """
+import sys
+if sys.argv[1] == "numpy-first":
+    import numpy
+import isph_teach
+import numpy as np
+from isph_teach import run
+r = run("dambreak", "delta-isph", resolution=64, t_end=0.004)
+np.savez(sys.argv[2], x=r.state.x, p=r.state.p)
+"""
+
+
+def test_importing_numpy_first_changes_no_result(tmp_path):
+    """A notebook imports numpy before isph_teach: its BLAS then starts a thread per core,
+    and the coarse matrix's inverse rounded differently (the H/dx 64 dam break's pressures
+    moved in the last digits after 15 steps) unless isph_teach limits the loaded BLAS."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")}
+    out = {}
+    for order in ("isph-first", "numpy-first"):
+        path = tmp_path / f"{order}.npz"
+        subprocess.run([sys.executable, "-c", ORDER_SCRIPT, order, str(path)], check=True,
+                       env=env, capture_output=True)
+        out[order] = np.load(path)
+    for key in ("x", "p"):
+        assert np.array_equal(out["isph-first"][key], out["numpy-first"][key]), key
