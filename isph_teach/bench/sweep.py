@@ -66,8 +66,13 @@ def stop_pool(executor):
     executor.shutdown(wait=False, cancel_futures=True)
     for proc in procs:
         proc.terminate()
+    # the pool's own management thread reaps the workers too: a join that loses that race
+    # returns before the process object knows it has ended, so wait until it does
+    deadline = time.monotonic() + 10.0
     for proc in procs:
-        proc.join(timeout=10)
+        proc.join(timeout=max(deadline - time.monotonic(), 0.0))
+    while any(proc.is_alive() for proc in procs) and time.monotonic() < deadline:
+        time.sleep(0.01)
 
 
 def sweep(points, executor=None, max_workers=None, progress=None):
