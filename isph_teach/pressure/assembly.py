@@ -120,29 +120,20 @@ def _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl):
 @njit(**JIT_FLAGS)
 def _row_blocks(start, solve_rows, fixed, wptr, nblocks):
     """Bounds of ``nblocks`` contiguous row blocks of about equal work. A solved row costs
-    about (neighbours + 1)^2 (the two hops), a wall row its entries, a fixed row 1; the
-    fluid rows come first, so equal numbers of rows would give one thread most of the work."""
+    about (neighbours + 1)^2 (the two hops), a wall row its entries + 1, a fixed row 1; the
+    fluid rows come first, so equal numbers of rows would give one thread most of the work.
+    (:func:`isph_teach.jit.work_blocks` on these costs, less the one it adds per row.)"""
     n = len(start) - 1
-    cum = np.zeros(n + 1, np.int64)
+    extra = np.zeros(n + 1, np.int64)
     for i in range(n):
         if fixed[i]:
-            w = 1
+            w = 0
         elif solve_rows[i]:
-            w = (start[i + 1] - start[i] + 1) ** 2
+            w = (start[i + 1] - start[i] + 1) ** 2 - 1
         else:
-            w = wptr[i + 1] - wptr[i] + 1
-        cum[i + 1] = cum[i] + w
-    nblocks = max(min(nblocks, n), 1)
-    bounds = np.empty(nblocks + 1, np.int64)
-    bounds[0] = 0
-    i = 0
-    for b in range(1, nblocks):
-        target = (cum[n] * b) // nblocks
-        while i < n and cum[i] < target:
-            i += 1
-        bounds[b] = i
-    bounds[nblocks] = n
-    return bounds
+            w = wptr[i + 1] - wptr[i]
+        extra[i + 1] = extra[i] + w
+    return work_blocks(extra, nblocks)
 
 
 @njit(**PARALLEL_JIT_FLAGS)
