@@ -174,9 +174,10 @@ def residual(row_start, row_end, cols, data, s, b, x, work):
 
 @njit(**JIT_FLAGS)
 def pcg(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxiter,
-        history):
+        history, fused=False):
     """Preconditioned CG; x is updated in place. The preconditioner is
     :func:`isph_teach.solvers.two_level.apply` (``cinv`` of size 0: Jacobi with ``inv_diag``).
+    ``fused``: the product serial with its dot riding along (:func:`_product_dots`).
     Returns (iterations, status): status 0 converged, 1 maxiter reached, 2 breakdown
     (p.Ap <= 0: not SPD)."""
     n = len(b)
@@ -193,8 +194,7 @@ def pcg(row_start, row_end, cols, data, s, b, x, inv_diag, agg, cinv, rtol, maxi
     if np.sqrt(_dot(r, r)) <= rtol * bnorm:
         return 0, 0
     for it in range(1, maxiter + 1):
-        _matvec(row_start, row_end, cols, data, s, p, ap, bounds)
-        pap = _dot(p, ap)
+        _, pap = _product_dots(row_start, row_end, cols, data, s, p, ap, p, bounds, fused)
         if pap <= 0.0:
             return it - 1, 2
         alpha = rz / pap

@@ -17,8 +17,8 @@ from .jacobi import inverse_diagonal
 from .krylov import pbicgstab, pcg, reduced_system, residual
 from .two_level import TwoLevel
 
-# below this many matrix entries BiCGSTAB's products run serially whatever the threads:
-# waking a thread twice an iteration then costs more than the product's second half
+# below this many matrix entries the compiled solvers' products run serially whatever the
+# threads: waking a thread at every product then costs more than the product's second half
 PARALLEL_MIN_ENTRIES = 100_000
 METHODS = ("auto", "cg", "bicgstab", "gmres", "direct", "numba", "numba-cg", "numba-bicgstab")
 PRECONDITIONERS = ("auto", "jacobi", "two-level", "ilu", "none")
@@ -265,10 +265,9 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
     hist = np.zeros(int(settings.maxiter))
     kernel = pcg if method == "numba-cg" else pbicgstab
-    # BiCGSTAB's products in parallel only when there are threads and the matrix is large
-    # enough to pay for waking them twice an iteration (data/bench/README.md)
-    extra = () if kernel is pcg else (numba.get_num_threads() == 1
-                                       or len(data) < PARALLEL_MIN_ENTRIES,)
+    # the products in parallel only when there are threads and the matrix is large enough
+    # to pay for waking them at every product (data/bench/README.md)
+    fused = numba.get_num_threads() == 1 or len(data) < PARALLEL_MIN_ENTRIES
     b = np.ascontiguousarray(b, np.float64)
     # the iteration runs on the rows left once the known zeros are out (p = 0 rows:
     # identical iterates, shorter vectors), with 16-bit column numbers when they fit (the
@@ -282,7 +281,7 @@ def _solve_numba(A, b, x0, settings, method, bnorm, aggregates=None):
     xr = x[rows]
     iterations, status = kernel(row_start, row_end, cols, data, float(s), b[rows], xr,
                                 inv[rows], agg[rows], cinv, float(settings.rtol),
-                                int(settings.maxiter), hist, *extra)
+                                int(settings.maxiter), hist, fused)
     x[rows] = xr
     # the true residual of the whole system, with the same compiled product (A @ x of a
     # _GaugedOperator is the same)
