@@ -397,11 +397,13 @@ def write_fronts(rows, path):
                             r.get("dt", ""), r["threads"], f"{t:.4f}", f"{z:.4f}"))
 
 
-def _label(r):
+def _label(r, sep=" "):
+    """A row in words: code, scheme, our tolerance, its step, threads (FAILED if it did
+    not complete); ``sep`` between the scheme and the step (a line break in the figure)."""
     step = f"dt {r['dt']}" if r.get("dt") not in ("", None) else f"cfl {r['cfl']}"
     tol = "" if r["code"] != "isph_teach" else f" tol {r['tolerance']:g}"
     ok = "" if str(r["status"]).startswith("completed") else " FAILED"
-    return f"{r['code']} {r['scheme']}{tol}\n{step}, {r['threads']} thr{ok}"
+    return f"{r['code']} {r['scheme']}{tol}{sep}{step}, {r['threads']} thread(s){ok}"
 
 
 def plot(rows, path):
@@ -417,14 +419,14 @@ def plot(rows, path):
             pass
     for r in rows:
         if len(r["T"]):
-            ax.plot(r["T"], r["Z"], lw=0.8, label=_label(r).replace("\n", " "))
+            ax.plot(r["T"], r["Z"], lw=0.8, label=_label(r))
     ax.set_xlim(0, 3.3)
     ax.set_ylim(0.9, 5)
     ax.set_xlabel("T = t sqrt(2g/a)")
     ax.set_ylabel("Z = x/a")
     ax.legend(fontsize=6)
     bx.bar(range(len(rows)), [r["loop_seconds_per_simulated_second"] for r in rows])
-    bx.set_xticks(range(len(rows)), [_label(r) for r in rows], fontsize=5, rotation=90)
+    bx.set_xticks(range(len(rows)), [_label(r, "\n") for r in rows], fontsize=5, rotation=90)
     bx.set_yscale("log")
     bx.set_ylabel("loop seconds per simulated second")
     fig.tight_layout()
@@ -434,13 +436,6 @@ def plot(rows, path):
 
 def _ratio(peer, ours, key):
     return peer[key] / ours[key] if ours and peer and ours[key] > 0 else math.nan
-
-
-def _describe(r):
-    return (f"{r['code']} {r['scheme']} "
-            + (f"tol {r['tolerance']:g} " if r["code"] == "isph_teach" else "")
-            + (f"dt {r['dt']}" if r.get("dt") not in ("", None) else f"cfl {r['cfl']}")
-            + f", {r['threads']} thread(s)")
 
 
 def main(args):
@@ -510,7 +505,7 @@ def main(args):
         f"from the MPS front <= PySPH's + one PySPH spacing ({slack:.3f} in Z); PySPH's "
         f"max |dZ| from MPS {ref['front_vs_mps_max_abs_dZ']:.3f}, from Martin & Moyce "
         f"{ref['front_vs_martin_moyce_max_abs_dZ']:.3f}",
-        f"reference: {_describe(ref)}: loop {ref['loop_seconds']:.2f} s"]
+        f"reference: {_label(ref)}: loop {ref['loop_seconds']:.2f} s"]
     for name, b in (("at equal accuracy", best), ("at PySPH's own 1 ms step", best_1ms)):
         if b is None:
             lines.append(f"{name}: NO row of ours was as accurate as the reference")
@@ -518,7 +513,7 @@ def main(args):
         one = next((o for o in ours if o["threads"] == 1 and o["tolerance"] == b["tolerance"]
                     and o["cfl"] == b["cfl"] and o["dt"] == b["dt"]), None)
         lines.append(
-            f"{name}: {_describe(b)}: loop {b['loop_seconds']:.2f} s -> "
+            f"{name}: {_label(b)}: loop {b['loop_seconds']:.2f} s -> "
             f"{_ratio(ref, b, 'loop_seconds'):.2f}x PySPH by loop time "
             f"({_ratio(ref, b, 'wall_seconds'):.2f}x by wall time)"
             + (f"; on 1 thread loop {one['loop_seconds']:.2f} s -> "
