@@ -101,7 +101,7 @@ def test_odd_even_fraction_and_lattice_checks(lat):
 def test_pressure_fluctuation_finds_a_checkerboard_in_the_tank():
     from isph_teach import make_scene
     from isph_teach.pressure.wall_rows import wall_layers_needed
-    scene = make_scene("hydrostatic", 16)
+    scene = make_scene("hydrostatic", 16, packing="square")
     model, state = scene.build(wall_layers_needed(scene.h, scene.dx, 1))
     smooth = cb.pressure_fluctuation(state, model)
     assert np.sqrt(np.mean(smooth ** 2)) < 0.01

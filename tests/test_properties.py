@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from isph_teach.sph import operators as op
 from isph_teach.sph.neighbours import find_pairs
 from isph_teach.scenes import make_scene
+from isph_teach.scenes.geometry import hexagonal_spacing
 
 PROPERTY = settings(max_examples=30, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -69,20 +70,30 @@ def _no_overlap(state, dx):
 
 
 @PROPERTY
-@given(res=st.integers(4, 30), width=st.floats(0.2, 3.0), depth=st.floats(0.2, 3.0))
-def test_hydrostatic_tanks_build_cleanly(res, width, depth):
+@given(res=st.integers(4, 30), width=st.floats(0.2, 3.0), depth=st.floats(0.2, 3.0),
+       packing=st.sampled_from(["hexagonal", "square"]))
+def test_hydrostatic_tanks_build_cleanly(res, width, depth, packing):
     dx = depth / res
     if width / dx < 4:              # exactly these tanks are refused, with the reason
         with pytest.raises(ValueError, match="fewer than 4 particles.*widen it"):
-            make_scene("hydrostatic", res, width=width, depth=depth)
+            make_scene("hydrostatic", res, width=width, depth=depth, packing=packing)
         return
-    sc = make_scene("hydrostatic", res, width=width, depth=depth)
+    sc = make_scene("hydrostatic", res, width=width, depth=depth, packing=packing)
     model, state = sc.build(3)
     f = state.is_fluid
+    W, H = sc.lattice_width, sc.lattice_depth
+    column, row = hexagonal_spacing(sc.dx) if packing == "hexagonal" else (sc.dx, sc.dx)
     assert _no_overlap(state, sc.dx)
-    assert np.all((state.x[f] > 0) & (state.x[f] < sc.lattice_width) & (state.y[f] > 0))
-    assert abs(sc.lattice_width - width) <= 0.5 * sc.dx + 1e-12
-    assert abs(state.n_fluid * sc.dx**2 - width * depth) <= sc.dx * depth
+    assert np.all((state.x[f] > 0) & (state.x[f] < W) & (state.y[f] > 0) & (state.y[f] < H))
+    assert abs(W - width) <= 0.5 * column + 1e-12 and abs(H - depth) <= 0.5 * row + 1e-12
+    # every particle carries dx^2: the water built fills the tank built
+    assert state.n_fluid * sc.dx**2 == pytest.approx(W * H, rel=1e-9)
+    # the pressure vanishes half a row above the top row
+    assert sc.exact_pressure(state.y[f].max() + 0.5 * row) == pytest.approx(0.0, abs=1e-9 * sc.rho * sc.g * H)
+    # the walls (3 dx deep here) are below the water and at both sides
+    w = ~f
+    assert state.y[w].min() < -2 * sc.dx and state.x[w].min() < -2 * sc.dx
+    assert state.x[w].max() > W + 2 * sc.dx
 
 
 @PROPERTY

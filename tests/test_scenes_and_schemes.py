@@ -36,6 +36,9 @@ def test_parameter_errors_name_the_parameter():
         make_scene("hydrostatic", 8, foo=1)
     with pytest.raises(ValueError, match="depth = -1"):
         make_scene("hydrostatic", 8, depth=-1)
+    with pytest.raises(ValueError, match="packing must be one of hexagonal, square, got 'hex'"):
+        make_scene("hydrostatic", 8, packing="hex")
+    assert make_scene("hydrostatic", 8, packing=" Square").packing == "square"
     with pytest.raises(ValueError, match="resolution"):
         make_scene("dambreak", 0)
     with pytest.raises(ValueError, match="delta must be"):

@@ -104,7 +104,7 @@ def test_a_result_is_judged_as_the_scan_judges_its_row():
         run("hydrostatic", "brookshaw-isph", resolution=16, t_end=1.0,
             timestep=TimeStepRule(cfl=2.0))
     gone = sl.row_from_result(info.value.result, failure=info.value)
-    assert gone["verdict"] == sl.UNBOUNDED and "ran away" in gone["why"]
+    assert gone["verdict"] == sl.UNBOUNDED and "left the domain" in gone["why"]
 
 
 def test_rms_speed_series_matches_the_particles():

@@ -41,10 +41,11 @@ class Param:
     other parameters" (the scene's docstring for that parameter says how).
     """
 
-    def __init__(self, default, unit, doc, lo=None, hi=None, kind="float"):
+    def __init__(self, default, unit, doc, lo=None, hi=None, kind="float", choices=()):
         self.default, self.unit, self.doc = default, unit, doc
         self.lo, self.hi = lo, hi      # allowed range for numbers (inclusive), None = open
-        self.kind = kind               # float | bool | probes | gauges
+        self.kind = kind               # float | bool | choice | probes | gauges
+        self.choices = tuple(choices)  # the allowed words of a "choice" parameter
         self.name = None
 
     def __set_name__(self, owner, name):
@@ -61,13 +62,19 @@ class Param:
 
     def __repr__(self):
         return (f"Param({self.default!r}, {self.unit!r}, {self.doc!r}, lo={self.lo!r}, "
-                f"hi={self.hi!r}, kind={self.kind!r})")
+                f"hi={self.hi!r}, kind={self.kind!r}, choices={self.choices!r})")
 
     def check(self, name, value):
         if value is None and self.default is None:
             return None
         if self.kind == "bool":
             return parse_switch(value, f"parameter {name}")
+        if self.kind == "choice":
+            word = value.strip().lower() if isinstance(value, str) else value
+            if word not in self.choices:
+                raise ValueError(f"parameter {name} must be one of {', '.join(self.choices)}, "
+                                 f"got {value!r}")
+            return word
         if self.kind == "float":
             try:
                 v = float(value)

@@ -1,9 +1,24 @@
-"""Water at rest in a tank: the checkerboard test. Exact answer p = rho g (H - y)."""
+"""Water at rest in a tank: the checkerboard test. Exact answer p = rho g (H - y).
+
+The water starts at rest with that pressure, on one of two packings
+(:mod:`isph_teach.scenes.geometry`) shared with the walls:
+
+* ``hexagonal`` (the default) is a rest state: delta-isph at H/dx = 16 and 24 stays below
+  1 % of sqrt(g H) over 20 s and no particle moves 0.2 dx from its start;
+* ``square`` is the paper's lattice (and the one on which ISPH's checkerboard is an exact
+  null mode of D-G+, the lessons' picture) but not a rest state: the particles set off
+  from the top corners and the free surface, the motion grows (delta-isph, H/dx = 16:
+  5 % of sqrt(g H) at t = 7.3 s) and the lattice rearranges by more than a spacing.
+
+The water's depth is the built one, a whole number of rows (``depth_built``; with the
+square lattice and a whole ``resolution`` it is ``depth``), so that the exact pressure
+vanishes half a row above the top row.
+"""
 import numpy as np
 
 from ..sph.state import Model, make_state
 from .base import Param, Scene
-from .geometry import block, tank_walls
+from .geometry import PACKINGS, block, hexagonal_spacing, tank_walls
 
 
 class HydrostaticScene(Scene):
@@ -15,6 +30,9 @@ class HydrostaticScene(Scene):
     rho = Param(1000.0, "kg/m^3", "density", 1e-3, 1e6)
     nu = Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0)
     g = Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3)
+    packing = Param("hexagonal", "-", "particle lattice of water and walls: hexagonal (a "
+                    "rest state) or square (the paper's; not at rest)", kind="choice",
+                    choices=PACKINGS)
 
     def reference_value(self):
         return self.depth
@@ -25,15 +43,31 @@ class HydrostaticScene(Scene):
                              f"dx = {self.dx:g} m; widen it or raise the resolution")
 
     @property
+    def _spacing(self):
+        """(column spacing, row spacing) of the packing."""
+        return hexagonal_spacing(self.dx) if self.packing == "hexagonal" else (self.dx, self.dx)
+
+    @property
     def lattice_width(self):
-        """The width actually built: ``width`` rounded to a whole number of dx."""
-        return self.dx * max(round(self.width / self.dx), 1)
+        """The width actually built: ``width`` rounded to a whole number of columns."""
+        s = self._spacing[0]
+        return s * max(round(self.width / s), 1)
+
+    @property
+    def lattice_depth(self):
+        """The depth actually built: ``depth`` rounded to a whole number of rows (``depth``
+        itself on the square lattice)."""
+        if self.packing == "square":
+            return self.depth
+        row = self._spacing[1]
+        return row * max(round(self.depth / row), 1)
 
     def resolved_parameters(self):
-        return dict(super().resolved_parameters(), width_built=self.lattice_width)
+        return dict(super().resolved_parameters(), width_built=self.lattice_width,
+                    depth_built=self.lattice_depth)
 
     def exact_pressure(self, y):
-        return self.rho * self.g * (self.depth - y)
+        return self.rho * self.g * (self.lattice_depth - y)
 
     def pressure_deviation(self, state):
         """(p - rho g (H - y)) / (rho g H) on the fluid particles."""
@@ -45,9 +79,9 @@ class HydrostaticScene(Scene):
         # the tank is a whole number of particles wide (otherwise the fluid lattice would
         # overlap a side wall, found by the property tests); the change is below dx / 2
         W = self.lattice_width
-        fx, fy = block(0.0, W, 0.0, H, dx)
+        fx, fy = block(0.0, W, 0.0, self.lattice_depth, dx, self.packing)
         top = dx * np.ceil(1.25 * H / dx)
-        wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers)
+        wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers, packing=self.packing)
         state = make_state((fx, fy), (0 * fx, 0 * fy), self.exact_pressure(fy),
                            (wx, wy), self.exact_pressure(wy), dx)
         m = dx * wall_layers   # a fluid particle beyond the wall particles went through

@@ -1,4 +1,4 @@
-"""Side-by-side demo: the hydrostatic tank under ISPH and delta-ISPH.
+"""Side-by-side demo: the hydrostatic tank under ISPH and delta-ISPH, on the paper's square lattice.
 
 ``python -m isph_teach.studies.demo [--out DIR]`` runs both to t = 3 s (under a minute), writes the pressure
 pictures and the iteration plot as PNG files, and prints the key numbers and the paths.
@@ -20,7 +20,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     results = [run("hydrostatic", s, resolution=args.resolution, t_end=args.t_end,
-                   progress=True) for s in ("isph", "delta-isph")]
+                   params={"packing": "square"}, progress=True) for s in ("isph", "delta-isph")]
     summaries = [r.summary() for r in results]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for r, s, ax in zip(results, summaries, axes):
