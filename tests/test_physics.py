@@ -21,9 +21,12 @@ def _rest_state_motion(packing, t_end, resolution=16):
             params={"packing": packing})
     start = r.snapshots[0]
     f = r.state.is_fluid
-    moved = np.hypot(r.state.x[f] - start["x"][f], r.state.y[f] - start["y"][f])
+    moved = np.hypot(r.state.x[f] - start["x"][f], r.state.y[f] - start["y"][f]).max() / r.model.dx
+    s = r.summary()
+    assert s["max_displacement_dx"] == pytest.approx(moved, rel=1e-12)   # the summary's own
     speed = np.asarray(r.diagnostics["max_speed"])
-    return float(speed.max() / np.sqrt(9.81 * 1.0)), float(moved.max() / r.model.dx)
+    assert s["max_speed_over_run"] == speed.max()
+    return float(speed.max() / np.sqrt(9.81 * 1.0)), float(moved)
 
 
 def test_the_tank_on_the_hexagonal_packing_stays_at_rest():

@@ -10,6 +10,9 @@ The water starts at rest with that pressure, on one of two packings
   from the top corners and the free surface, the motion grows (delta-isph, H/dx = 16:
   5 % of sqrt(g H) at t = 7.3 s) and the lattice rearranges by more than a spacing.
 
+The summary's ``max_displacement_dx`` is the largest distance of a water particle from its
+start at the end of the run, in dx (with ``max_speed_over_run``: is the water at rest?).
+
 The water's depth is the built one, a whole number of rows (``depth_built``; with the
 square lattice and a whole ``resolution`` it is ``depth``), so that the exact pressure
 vanishes half a row above the top row.
@@ -74,12 +77,16 @@ class HydrostaticScene(Scene):
         f = state.is_fluid
         return (state.p[f] - self.exact_pressure(state.y[f])) / (self.rho * self.g * self.depth)
 
+    def _water(self):
+        """x, y of the water's particles at the start."""
+        return block(0.0, self.lattice_width, 0.0, self.lattice_depth, self.dx, self.packing)
+
     def build(self, wall_layers):
         dx, H = self.dx, self.depth
         # the tank is a whole number of particles wide (otherwise the fluid lattice would
         # overlap a side wall, found by the property tests); the change is below dx / 2
         W = self.lattice_width
-        fx, fy = block(0.0, W, 0.0, self.lattice_depth, dx, self.packing)
+        fx, fy = self._water()
         top = dx * np.ceil(1.25 * H / dx)
         wx, wy = tank_walls(0.0, W, 0.0, top, dx, wall_layers, packing=self.packing)
         state = make_state((fx, fy), (0 * fx, 0 * fy), self.exact_pressure(fy),
@@ -96,9 +103,14 @@ class HydrostaticScene(Scene):
         s = result.state
         f = s.is_fluid
         err = self.pressure_deviation(s)
+        x0, y0 = self._water()
+        if len(x0) != int(f.sum()):       # water the scene did not build (a changed build)
+            x0 = y0 = np.full(int(f.sum()), np.nan)
         return {
             "hydrostatic_error": float(np.sqrt(np.mean(err**2))),
             "max_speed": float(np.max(np.hypot(s.ux[f], s.uy[f]))),
+            # the water should not move: the largest distance of a particle from its start
+            "max_displacement_dx": float(np.max(np.hypot(s.x[f] - x0, s.y[f] - y0)) / self.dx),
             "particles_below_floor": int(np.sum(s.y[f] < 0.0)),
             "particles_outside_walls": int(np.sum((s.x[f] < 0.0)
                                                   | (s.x[f] > self.lattice_width))),
