@@ -11,7 +11,7 @@ from .scenes import SCENES
 from .schemes import SCHEMES, make_scheme
 from .schemes.timestep import TimeStepRule
 from .simulation.errors import SimulationError
-from .simulation.run_folder import check_out_dir, check_run_folder, default_run_folder
+from .simulation.run_folder import check_run_folder, default_run_folder
 from .solvers.linear import METHODS, PRECONDITIONERS, SolverSettings
 
 SUMMARY_KEYS = ("steps", "t_end", "dt_mean", "wall_seconds", "us_per_particle_step",
@@ -248,27 +248,24 @@ def cmd_run(args):
 
 
 def cmd_resume(args):
-    from .simulation.checkpoint import CheckpointError, load_checkpoint
-    from .simulation.loop import resume
+    from .simulation.checkpoint import CheckpointError
+    from .simulation.loop import prepare_resume
     if not os.path.exists(args.path):
         raise UsageError(f"{args.path!r} does not exist; give a run folder (one written with "
                          f"--checkpoint-every, or an interrupted one) or one of its "
                          f"checkpoints/ckpt-*.pkl.gz files")
+    terms = dict(where="isph-teach resume", t_end="--t-end", out_dir="--out",
+                 overwrite="--overwrite")
     try:
-        load_checkpoint(args.path)     # every problem with the checkpoints, before running
-        if args.out is not None:
-            check_out_dir(args.out, where="isph-teach resume", name="--out")
+        # every problem with the checkpoints, --t-end and --out, before running
+        loop, out = prepare_resume(args.path, args.t_end, args.out, args.overwrite, terms)
     except (FileNotFoundError, CheckpointError, ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     with warnings.catch_warnings():
         if args.quiet:
             warnings.simplefilter("ignore", RuntimeWarning)
         warnings.filterwarnings("ignore", message="run interrupted")
-        try:
-            result = resume(args.path, t_end=args.t_end, out_dir=args.out,
-                            overwrite=args.overwrite, progress=not args.quiet)
-        except (ValueError, CheckpointError) as exc:
-            raise UsageError(str(exc).replace("resume(): ", "")) from None
+        result = loop.go(out, not args.quiet)
     return _report(result)
 
 

@@ -145,6 +145,17 @@ def test_cli_resume_from_a_run_directory(tmp_path, capsys):
     assert all(np.array_equal(fa[k], fb[k]) for k in FIELDS)
     assert main(["resume", str(tmp_path / "nothing-here"), "--quiet"]) == 2
     assert "does not exist" in capsys.readouterr().err
+    # the command line's errors name its flags, not resume()'s keywords
+    assert main(["resume", a, "--t-end", "0.05", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--t-end = 0.05 s is not after" in err and "t_end" not in err
+    other = str(tmp_path / "other")
+    assert main(["run", "hydrostatic", "--resolution", "8", "--t-end", "0.02", "--out", other,
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["resume", a, "--out", other, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "--overwrite" in err and "overwrite=True" not in err
 
 
 # ---- one run per folder --------------------------------------------------------------------

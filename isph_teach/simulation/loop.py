@@ -167,22 +167,36 @@ def resume(path, *, t_end=None, out_dir=None, overwrite=False, progress=False):
     another run's results unless ``overwrite``). The result is bit for bit the one the
     uninterrupted run gives (timings aside).
     """
+    loop, out = prepare_resume(path, t_end, out_dir, overwrite)
+    return loop.go(out, progress)
+
+
+# how resume()'s arguments are named in an interface's errors: run()'s keywords here, the
+# command line's flags in isph_teach.cli
+RESUME_TERMS = dict(where="resume()", t_end="t_end", out_dir="out_dir", overwrite="overwrite=True")
+
+
+def prepare_resume(path, t_end=None, out_dir=None, overwrite=False, terms=RESUME_TERMS):
+    """(TimeLoop, output folder) of :func:`resume`, checked and ready to ``go``: the
+    checkpoint read once, ``t_end`` after its time, ``out_dir`` prepared. Errors name the
+    arguments as ``terms`` does (see :data:`RESUME_TERMS`)."""
     loop, run_dir = load_checkpoint(path)
     if t_end is not None:
-        _check_positive("t_end", t_end)
+        _check_positive(terms["t_end"], t_end)
         if t_end <= loop.result.state.t:
-            raise ValueError(f"resume(): t_end = {t_end:g} s is not after the checkpoint's "
-                             f"time {loop.result.state.t:g} s")
+            raise ValueError(f"{terms['where']}: {terms['t_end']} = {t_end:g} s is not after "
+                             f"the checkpoint's time {loop.result.state.t:g} s")
         loop.t_end = t_end
         loop.result.t_end_requested = t_end
     loop.result.resumes.append([loop.result.state.step, loop.result.state.t])
-    if out_dir is not None:
-        r = loop.result
-        out_dir = prepare_run_folder(out_dir, r.run_id, {
-            "scene": r.scene.name, "scheme": r.scheme.name, "resolution": r.scene.resolution,
-            "t_end": loop.t_end, "resumed_from": run_dir}, overwrite=bool(overwrite),
-            where="resume()")
-    return loop.go(out_dir or run_dir, progress)
+    if out_dir is None:
+        return loop, run_dir
+    r = loop.result
+    out_dir = prepare_run_folder(out_dir, r.run_id, {
+        "scene": r.scene.name, "scheme": r.scheme.name, "resolution": r.scene.resolution,
+        "t_end": loop.t_end, "resumed_from": run_dir}, overwrite=bool(overwrite),
+        where=terms["where"], name=terms["out_dir"], flag=terms["overwrite"])
+    return loop, out_dir
 
 
 def time_step(state, model, rule):
