@@ -134,7 +134,7 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
                     checkpoint_every, max_speed_factor, keep_checkpoints)
     result._record(None, None, None)
     result._sample_probes(loop.probe_set)
-    result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
+    result._snapshot(state)
     return loop.go(out_dir, progress)
 
 
@@ -309,8 +309,7 @@ class TimeLoop:
     def _keep_stopping_state(self, out_dir):
         """A final snapshot and (with a folder) a checkpoint of the exact stopping state."""
         result = self.result
-        if not result.snapshots or result.snapshots[-1]["step"] != result.state.step:
-            result.snapshots.append({k: np.copy(v) for k, v in result.state.arrays().items()})
+        result._snapshot(result.state)
         if out_dir is not None:
             write_checkpoint(self, out_dir, self.keep_checkpoints)
 
@@ -323,8 +322,7 @@ class TimeLoop:
         result.failure = str(exc)
         result.failure_step, result.failure_t = exc.step, exc.t
         exc.result = result      # what was computed up to the failure, for the caller
-        if not result.snapshots or result.snapshots[-1]["step"] != good.step:
-            result.snapshots.append({k: np.copy(v) for k, v in good.arrays().items()})
+        result._snapshot(good)
         self._clock_in()
         result.volume_end = interior_kernel_sum(good, result.model)
         if out_dir is not None:
@@ -369,7 +367,7 @@ class TimeLoop:
                 f"(SolverSettings(...), --preconditioner / --rtol / --maxiter)", rec.step,
                 rec.t)
         if state.t >= self.next_snap * (1 - 1e-9) or state.t >= self.t_end * (1 - 1e-12):
-            result.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
+            result._snapshot(state)
             self.next_snap += self.snapshot_every
 
 

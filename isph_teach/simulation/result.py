@@ -50,6 +50,11 @@ class Result:
         for k, v in self.scene.step_series(s, m).items():
             self.series.setdefault(k, []).append(v)
 
+    def _snapshot(self, state):
+        """Keep a copy of ``state``'s arrays as a snapshot (once per step)."""
+        if not self.snapshots or self.snapshots[-1]["step"] != state.step:
+            self.snapshots.append({k: np.copy(v) for k, v in state.arrays().items()})
+
     def _keep_up_to(self, step):
         """Drop what was recorded after ``step`` (a step interrupted halfway, whose state was
         rolled back): history, diagnostics, series, probes and snapshots agree again."""
