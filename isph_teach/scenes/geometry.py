@@ -73,29 +73,24 @@ def tank_walls(x0, x1, y0, top, dx, layers, lid=False, packing="square"):
     if lid:
         xs.append((x0 - t, x1 + t))
         ys.append((top, top + t))
-    if check_packing(packing) == "hexagonal":
-        pts = [np.column_stack(hexagonal_points(a, b, c, d, dx, origin=(x0, y0)))
-               for (a, b), (c, d) in zip(xs, ys)]
-        return _unique(np.concatenate(pts), dx)
-    return lattice_walls(xs, ys, dx)
+    return lattice_walls(xs, ys, dx, packing, origin=(x0, y0))
 
 
-def lattice_walls(x_ranges, y_ranges, dx):
-    """Wall particles on a dx lattice filling a union of rectangles.
+def lattice_walls(x_ranges, y_ranges, dx, packing="square", origin=(0.0, 0.0)):
+    """Wall particles filling a union of rectangles.
 
-    ``x_ranges[k], y_ranges[k]`` are the (lo, hi) limits of rectangle k; particle centres
-    sit at lo + dx/2, lo + 3dx/2, ... Duplicate points where rectangles overlap are removed.
+    ``x_ranges[k], y_ranges[k]`` are the (lo, hi) limits of rectangle k. On the square
+    lattice particle centres sit at lo + dx/2, lo + 3dx/2, ... of each rectangle; with
+    ``packing`` 'hexagonal', at the points of the hexagonal lattice anchored at ``origin``
+    inside it. Duplicate points where rectangles overlap are removed.
     """
+    check_packing(packing)
     pts = []
     for (x0, x1), (y0, y1) in zip(x_ranges, y_ranges):
-        nx = int(round((x1 - x0) / dx))
-        ny = int(round((y1 - y0) / dx))
-        if nx <= 0 or ny <= 0:
-            continue
-        xs = x0 + dx * (np.arange(nx) + 0.5)
-        ys = y0 + dx * (np.arange(ny) + 0.5)
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        pts.append(np.column_stack([gx.ravel(), gy.ravel()]))
+        if packing == "hexagonal":
+            pts.append(np.column_stack(hexagonal_points(x0, x1, y0, y1, dx, origin)))
+        elif round((x1 - x0) / dx) > 0 and round((y1 - y0) / dx) > 0:   # not an empty one
+            pts.append(np.column_stack(block(x0, x1, y0, y1, dx)))
     return _unique(np.concatenate(pts), dx)
 
 
