@@ -75,12 +75,10 @@ def classify(row):
         row["error_value"] = math.nan
         return row
     from ..scenes import make_scene
+    from ..simulation.diagnostics import energy_scale
     scene = make_scene(row["scene"], row["resolution"], **row.get("params", {}))
     model, state = scene.build(1)
-    rho = model.rho
-    u = max(model.velocity_scale, math.sqrt(model.pressure_scale / rho))
-    energy = rho * state.n_fluid * model.dx**2 * u * u
-    row["energy_ratio"] = row["max_kinetic_energy"] / energy
+    row["energy_ratio"] = row["max_kinetic_energy"] / energy_scale(model, state.n_fluid)
     row["bounded"] = bool(row["energy_ratio"] <= 1.0)
     row["reason"] = "" if row["bounded"] else f"kinetic energy {row['energy_ratio']:.3g} E"
     row["error_value"] = row.get(case["error"], math.nan)

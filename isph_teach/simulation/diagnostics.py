@@ -21,6 +21,13 @@ def kinetic_energy(state, rho):
     return float(0.5 * rho * np.sum(state.vol[f] * (state.ux[f] ** 2 + state.uy[f] ** 2)))
 
 
+def energy_scale(model, n_fluid):
+    """E = rho * fluid area * U^2 (U = ``model.speed_scale``): the stability scan calls a run
+    bounded while its kinetic energy stays below it."""
+    u = model.speed_scale
+    return model.rho * n_fluid * model.dx**2 * u * u
+
+
 def interior_kernel_sum(state, model, threshold=1.5):
     """Mean of C_i = sum_j omega_j W_ij over interior fluid particles (div r >= threshold).
 

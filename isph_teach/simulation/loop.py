@@ -230,8 +230,7 @@ class TimeLoop:
         self.next_checkpoint = checkpoint_every
         self.keep_checkpoints = keep_checkpoints
         m = result.model
-        self.speed_limit = max_speed_factor * max(m.velocity_scale,
-                                                  math.sqrt(m.pressure_scale / m.rho))
+        self.speed_limit = max_speed_factor * m.speed_scale
         self.probe_set = ProbeSet(*result.scene.probe_locations())
         self.workspace = {}      # carried from step to step by advance() (speed only)
 

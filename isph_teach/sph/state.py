@@ -79,6 +79,12 @@ class Model:
         self.w0 = kernel_w(0.0, self.h, self.kernel_code)
         self.g_abs = math.hypot(*self.g)
 
+    @property
+    def speed_scale(self):
+        """U of the run's checks: the larger of the scene's velocity scale and the pressure
+        velocity sqrt(pressure_scale / rho) of eq. (9) (sqrt(g H) for a tank at rest)."""
+        return max(self.velocity_scale, math.sqrt(self.pressure_scale / self.rho))
+
     def wrap(self, state):
         if self.periodic is None:
             return

@@ -30,6 +30,8 @@ maps coloured by verdict.
 """
 import math
 
+from ..simulation.diagnostics import energy_scale
+
 
 CORRECT = {
     "hydrostatic": {"error": 0.03, "rms_speed": 0.01,
@@ -93,17 +95,11 @@ ERROR_KEYS = {"hydrostatic": "hydrostatic_error", "dambreak": "front_vs_mps_max_
               "taylor-green": "decay_error"}
 
 
-def velocity_scale(model):
-    """U of the scan's energy scale: the larger of the scene's velocity scale and
-    sqrt(pressure scale / rho) (sqrt(g H) for the tank at rest)."""
-    return max(model.velocity_scale, math.sqrt(model.pressure_scale / model.rho))
-
-
 def rms_speed_series(result):
     """(t, RMS fluid speed / U) at every step of a run, from its kinetic energy."""
     import numpy as np
     m, s = result.model, result.state
-    u = velocity_scale(m)
+    u = m.speed_scale
     ke = np.asarray(result.diagnostics["kinetic_energy"], float)
     return (np.asarray(result.diagnostics["t"], float),
             np.sqrt(2.0 * ke / (m.rho * s.n_fluid * m.dx ** 2)) / u)
@@ -115,10 +111,8 @@ def row_from_result(result, case=None, failure=None):
     same bounded test as the scan: completed and the largest kinetic energy below
     rho A U^2, U the larger of the scene's velocity scale and sqrt(pressure scale / rho)."""
     case = case or result.scene.name
-    m, s = result.model, result.state
-    u = velocity_scale(m)
-    energy = m.rho * s.n_fluid * m.dx ** 2 * u * u
-    ratio = max(result.diagnostics["kinetic_energy"]) / energy
+    ratio = max(result.diagnostics["kinetic_energy"]) / energy_scale(result.model,
+                                                                     result.state.n_fluid)
     row = dict(case=case, scheme=result.scheme.name, parameter="", value=math.nan,
                energy_ratio=ratio, error_value=math.nan, reason="")
     if failure is not None:
