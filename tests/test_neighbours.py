@@ -64,3 +64,21 @@ def test_walls_far_from_the_fluid_get_no_list_and_nothing_else_changes():
     level1 = wall_levels(full.start, full.nbr, f, False)
     assert np.all(np.diff(one.start)[level1 > 0] > 0)
     assert np.array_equal(wall_levels(one.start, one.nbr, f, False), level1)
+
+
+def test_nearest_pair_distance_is_the_closest_included_pair_across_a_periodic_seam():
+    """The closest fluid pair, with wall-wall and fluid-wall pairs left out, and the
+    minimum image across a periodic boundary counted."""
+    from isph_teach.sph.neighbours import nearest_pair_distance
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(0.1, 0.9, 200), rng.uniform(0.1, 0.9, 200)
+    fluid = np.arange(200) < 150
+    x[150], y[150] = x[0] + 1e-4, y[0]              # a wall particle next to a fluid one
+    x[151], y[151] = x[152] + 2e-4, y[152]          # two wall particles
+    x[10], y[10] = 0.9995, 0.5                      # a fluid pair across x = 0 / 1
+    x[11], y[11] = 0.0003, 0.5 + 3e-4
+    brute = min(np.hypot(*[(a - a[:, None]) - np.round(a - a[:, None]) for a in (x, y)])
+                [np.ix_(fluid, fluid)][~np.eye(150, dtype=bool)])
+    p = find_pairs(x, y, 0.05, periodic=(0.0, 1.0, 0.0, 1.0, True, True))
+    d = nearest_pair_distance(p, fluid)
+    assert d == brute and abs(d - np.hypot(8e-4, 3e-4)) < 1e-12

@@ -115,11 +115,35 @@ def test_dambreak_lid_is_a_switch():
         make_scene("dambreak", 8, lid="maybe")
 
 
-def test_open_dambreak_tank_failure_says_what_to_try():
+def test_water_that_leaves_the_open_dambreak_tank_is_removed_and_counted(tmp_path):
+    """Open top: the run-up jet goes over the far wall (from t = 0.228 s at H/dx 16), and
+    the particles that pass the wall's outer face are removed, counted per step and in
+    the summary; nothing else stops the run."""
+    r = run("dambreak", "delta-isph", resolution=16, t_end=0.3, params={"lid": "off"},
+            out_dir=tmp_path / "open")
+    s, h = r.summary(), r.history_arrays()
+    n0 = len(r.snapshots[0]["x"]) - s["n_wall"]
+    assert s["status"] == "completed" and s["particles_removed"] > 0
+    assert s["n_fluid"] + s["particles_removed"] == n0 == r.scene.build(3)[1].n_fluid
+    assert h["particles_removed"].sum() == s["particles_removed"]
+    assert h["t"][np.nonzero(h["particles_removed"])[0][0]] > 0.2
+    x0, x1, y0, y1 = r.model.domain
+    f = r.state.is_fluid
+    assert np.all((r.state.x[f] >= x0) & (r.state.x[f] <= x1) & (r.state.y[f] >= y0))
+    with open(tmp_path / "open" / "history.csv") as fh:
+        header = fh.readline().strip().split(",")
+    assert "particles_removed" in header and "min_fluid_distance" in header
+
+
+def test_a_closed_tank_still_fails_when_a_particle_leaves_it():
+    """Without an outflow domain (the lid on) leaving the domain is still an error."""
     from isph_teach.simulation.errors import SimulationError
-    with pytest.raises(SimulationError, match="left the domain.*lid=on") as err:
-        run("dambreak", "delta-isph", resolution=16, t_end=0.3, params={"lid": "off"})
-    assert "lid=on" in err.value.result.failure
+    from isph_teach.simulation.loop import _check_state
+    model, state = make_scene("dambreak", 8).build(3)
+    assert not model.outflow and make_scene("dambreak", 8, lid="off").build(3)[0].outflow
+    state.x[0] = model.domain[1] + 0.01
+    with pytest.raises(SimulationError, match="1 particle.*left the domain"):
+        _check_state(state, model, type("R", (), {"step": 1, "t": 0.1})())
 
 
 def test_brookshaw_survives_the_box_impact_of_spheric2():
@@ -144,3 +168,15 @@ def test_dambreak_run_up_jet_stays_in_the_closed_tank():
     f, half = r.state.is_fluid, 0.5 * r.scene.dx   # not past the first wall-particle line
     assert np.all(r.state.x[f] < r.scene.length + half)
     assert np.all(r.state.y[f] < r.scene.wall_height + half)
+
+
+def test_min_fluid_distance_is_the_closest_fluid_pair_of_the_run():
+    """On the hexagonal tank the closest fluid pair at t = 0 is the lattice spacing
+    s = (2 / sqrt 3)^(1/2) dx; the entry is the minimum over the run's steps (that wall
+    particles do not count is tested on the pair list, test_neighbours.py)."""
+    r = run("hydrostatic", "delta-isph", resolution=8, t_end=0.05)
+    d = np.array(r.diagnostics["min_fluid_distance"]) / r.model.dx
+    s = math.sqrt(2.0 / math.sqrt(3.0))
+    assert d[0] == pytest.approx(s, rel=1e-12)
+    assert len(d) == len(r.history) + 1
+    assert r.summary()["min_fluid_distance_dx"] == pytest.approx(d.min()) and 0.99 * s < d.min()

@@ -222,7 +222,3 @@ class Scene(ABC):
         unset: a dict of shifting, shifting_coefficient, shifting_correct_velocity, or None
         for the scheme's own default."""
         return None
-
-    def failure_hint(self, message):
-        """Scene-specific advice appended to a failed run's error ``message`` (or None)."""
-        return None

@@ -7,14 +7,16 @@ particles per column width (a / dx).
 
 The tank is closed by a lid at ``tank_height`` unless ``lid`` is off. The lid matters only
 once the run-up jet on the far wall reaches it (t of about 0.22 s for the default 2.25 in
-column, T of about 4.1). Without it the jet passes the top corner of the far wall, and
-there delta-isph and isph fail: the fixed wall particles that the jet leaves behind look like
-an expansion to D-{u*}, the pressure equation answers with suction (-8 kPa at H/dx = 16),
-and G+ pulls the jet round the corner and down the outside of the tank (a particle leaves
-the domain at t = 0.228 s, H/dx = 16). A taller open wall only delays this. The lid gives
-the jet a roof to hit instead; a few particles then hang from it, held by the same suction
-(G+ with a negative pressure attracts, walls included). Neither scheme has a free-surface
-condition that would let the jet separate from a wall.
+column, T of about 4.1). Without it the tank is an *outflow* domain: a fluid particle that
+passes a wall's outer face is removed and counted (``particles_removed``, per step in
+history.csv and in the summary) instead of stopping the run. The jet goes over the far wall
+and, worse, round its top corner: the fixed wall particles that the jet leaves behind look
+like an expansion to D-{u*}, the pressure equation answers with suction (-8 kPa at
+H/dx = 16), and G+ pulls the jet down the outside of the tank until it passes the outer
+face. delta-isph at H/dx 32 to T = 8: 16 particles removed, the first at T = 4.5. With the
+lid, a few particles hang from it instead, held by the same suction (G+ with a negative
+pressure attracts, walls included). Neither scheme has a free-surface condition that would
+let the jet separate from a wall.
 """
 import math
 
@@ -34,9 +36,9 @@ class DamBreakScene(Scene):
     aspect = Param(2.0, "-", "column height / width (n^2)", 0.1, 10.0)
     tank_length = Param(None, "m", "tank length (default 4 a)", 1e-3, 1e4)
     tank_height = Param(None, "m", "wall height (default 1.5 x column height)", 1e-3, 1e4)
-    lid = Param(True, "-", "a roof on the tank at tank_height (off: open top; delta-isph "
-                 "and isph then fail once the run-up jet passes the far wall's top, "
-                 "t = 0.23 s at the default size)", kind="bool")
+    lid = Param(True, "-", "a roof on the tank at tank_height (off: open top; the water "
+                 "that goes over a wall is removed and counted as particles_removed)",
+                 kind="bool")
     rho = Param(1000.0, "kg/m^3", "density", 1e-3, 1e6)
     nu = Param(1e-6, "m^2/s", "kinematic viscosity (0: no viscous term)", 0.0, 10.0)
     g = Param(9.81, "m/s^2", "gravity (downwards)", 1e-3, 1e3)
@@ -98,16 +100,9 @@ class DamBreakScene(Scene):
                       closed_box=False,
                       velocity_scale=math.sqrt(2.0 * self.g * self.column_height),
                       pressure_scale=self.rho * self.g * self.column_height,
-                      domain=(-m, self.length + m, -m, top + 10 * self.column_height))
+                      domain=(-m, self.length + m, -m, top + 10 * self.column_height),
+                      outflow=not self.lid)
         return model, state
-
-    def failure_hint(self, message):
-        """What to try when a run of this scene fails (appended to the error message)."""
-        if not self.lid and "left the domain" in message:
-            return ("the tank is open (lid off), and the run-up jet was pulled over the top of "
-                    "a wall (see the dambreak scene's docstring); a lid closes the tank "
-                    "(params={'lid': 'on'} in run(), --set lid=on in the CLI)")
-        return None
 
     def front(self, state):
         """Leading edge x of the fluid touching the floor region, + dx/2 (so Z(0) = 1)."""

@@ -42,6 +42,7 @@ class StepRecord:
     max_divergence: float
     residual_history: list
     ppe_preconditioner: str = ""
+    particles_removed: int = 0      # fluid particles that left an outflow domain (the loop)
 
 
 def predict_positions(state, model, dt):
@@ -91,6 +92,19 @@ def update_positions(state, un_x, un_y, dt):
     state.y[f] += dt * (state.uy[f] - un_y[f])
 
 
+def neighbours_and_levels(state, model, scheme):
+    """The neighbour pairs of ``state`` and the wall levels of its pressure system
+    (:func:`~isph_teach.pressure.wall_rows.wall_levels`). Wall particles beyond the scheme's
+    reach into the walls (``wall_reach`` supports from the water) get no neighbour list of
+    their own: nothing reads it (``find_pairs``; e.g. the dam-break tank's lid)."""
+    f = state.is_fluid
+    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic,
+                       fluid=f if model.has_walls else None, reach=scheme.wall_reach)
+    level = wall_levels(pairs.start, pairs.nbr, f, scheme.wall_reach == 2) if model.has_walls \
+        else np.zeros(state.n, np.int64)
+    return pairs, level
+
+
 def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     """Steps 1-3 up to the assembled pressure system (they move ``state``'s fluid to r*).
     Returns a dict of what the rest of the step needs. ``workspace``: see :func:`advance`.
@@ -99,18 +113,12 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     f = state.is_fluid
     vol = state.vol
     un_x, un_y = predict_positions(state, model, dt)
-    # wall particles beyond the scheme's reach into the walls (wall_reach supports from the
-    # water) get no neighbour list of their own: nothing reads it (find_pairs; e.g. the
-    # dam-break tank's lid)
-    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic,
-                       fluid=f if model.has_walls else None, reach=scheme.wall_reach)
+    pairs, level = neighbours_and_levels(state, model, scheme)
     t_pairs = time.perf_counter()
     ux_s, uy_s = predict_velocity(state, model, scheme, pairs, un_x, un_y, dt)
     surface = None
     if scheme.needs_free_surface(model):
         surface = f & (op.position_divergence(pairs, vol) < scheme.free_surface_threshold)
-    level = wall_levels(pairs.start, pairs.nbr, f, scheme.wall_reach == 2) if model.has_walls \
-        else np.zeros(state.n, np.int64)
     if workspace is not None and "scratch" not in workspace:
         workspace["scratch"] = Scratch()
     system = scheme.pressure_equation().assemble(

@@ -16,6 +16,7 @@ from ..pressure.wall_rows import wall_layers_needed
 from ..scenes import make_scene
 from ..scenes.base import Scene
 from ..schemes import Scheme, advance, make_scheme
+from ..schemes.step import neighbours_and_levels
 from ..schemes.timestep import TimeStepRule
 from ..solvers.linear import SolverSettings
 from .checkpoint import KEEP, load_checkpoint, write_checkpoint
@@ -314,9 +315,6 @@ class TimeLoop:
 
     def _fail(self, exc, good, out_dir):
         result = self.result
-        hint = result.scene.failure_hint(str(exc))
-        if hint:
-            exc.args = (f"{exc}; {hint}",)
         result.state = good
         result.failure = str(exc)
         result.failure_step, result.failure_t = exc.step, exc.t
@@ -338,6 +336,12 @@ class TimeLoop:
         rec, ctx_pairs, level = advance(state, model, result.scheme, dt, result.phase_seconds,
                                         self.workspace)
         result.scene_corrections += result.scene.after_step(state)
+        if model.outflow:
+            removed = remove_outflow(state, model)
+            if removed:
+                rec.particles_removed = removed
+                self.workspace.clear()     # it holds per-particle arrays (speed only)
+                ctx_pairs, level = neighbours_and_levels(state, model, result.scheme)
         if self._first:
             # the first step of a run (or of a resumed run) pays numba's compilation or the
             # loading of its cache: it counts in neither the loop time nor the phases
@@ -368,6 +372,17 @@ class TimeLoop:
         if state.t >= self.next_snap * (1 - 1e-9) or state.t >= self.t_end * (1 - 1e-12):
             result._snapshot(state)
             self.next_snap += self.snapshot_every
+
+
+def remove_outflow(state, model):
+    """Remove the fluid particles outside ``model.domain`` (an outflow domain: the water
+    leaves over a wall top); return how many."""
+    x0, x1, y0, y1 = model.domain
+    out = state.is_fluid & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))
+    n = int(out.sum())
+    if n:
+        state.keep(~out)
+    return n
 
 
 def _check_state(state, model, rec, speed_limit=math.inf):

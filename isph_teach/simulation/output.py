@@ -54,7 +54,7 @@ def write_run(result, out_dir):
     def history(tmp):
         with open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
-            extra = ["pressure_noise", "kinetic_energy", "max_speed"]
+            extra = ["pressure_noise", "kinetic_energy", "max_speed", "min_fluid_distance"]
             w.writerow(list(h) + extra)
             for i in range(len(result.history)):
                 w.writerow([h[k][i] for k in h] + [result.diagnostics[k][i + 1] for k in extra])

@@ -1,8 +1,15 @@
 """What a run computed: :class:`Result` (final particles, per-step history, probe and scene
 series, snapshots) and the numbers of summary.json."""
+import math
+
 import numpy as np
 
+from ..sph.neighbours import find_pairs, nearest_pair_distance
 from .diagnostics import kinetic_energy, pressure_noise
+
+# per-step diagnostics added after checkpoints of format 3 were first written: a run resumed
+# from an older checkpoint has NaN for its earlier steps
+LATER_DIAGNOSTICS = ("min_fluid_distance",)
 
 
 class Result:
@@ -15,7 +22,7 @@ class Result:
         self.t_end_requested = t_end
         self.history = []          # StepRecord per step
         self.diagnostics = {"t": [], "kinetic_energy": [], "pressure_noise": [],
-                            "max_speed": []}
+                            "max_speed": [], "min_fluid_distance": []}
         self.series = {"t": []}    # scene series (front, semi-axes, ...)
         self.probes = {"t": []}
         self.snapshots = []        # list of dicts of arrays
@@ -35,11 +42,23 @@ class Result:
         self.timed_steps = 0       # steps whose time is in wall_seconds (not the loading ones)
         self.resumes = []          # [step, t] where each resume() continued the run
 
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        n = len(self.diagnostics["t"])
+        for key in LATER_DIAGNOSTICS:
+            self.diagnostics.setdefault(key, [math.nan] * n)
+
     # ---- per-step bookkeeping -------------------------------------------------------
     def _record(self, rec, pairs, level):
+        """Append one step's diagnostics. ``pairs``: the step's neighbours at r* (eq. 1),
+        where its pressure system was assembled; None for the initial state (its own pairs
+        are found here). ``min_fluid_distance`` is measured on those pairs."""
         s, m = self.state, self.model
         if rec is not None:
             self.history.append(rec)
+        near = pairs if pairs is not None else find_pairs(s.x, s.y, m.h, m.kernel_code,
+                                                          m.periodic)
+        self.diagnostics["min_fluid_distance"].append(nearest_pair_distance(near, s.is_fluid))
         self.diagnostics["t"].append(s.t)
         self.diagnostics["kinetic_energy"].append(kinetic_energy(s, m.rho))
         f = s.is_fluid
@@ -80,7 +99,7 @@ class Result:
     def history_arrays(self):
         """Per-step arrays: step, t, dt, ppe_iterations, ppe_residual, ppe_converged, ..."""
         keys = ("step", "t", "dt", "ppe_iterations", "ppe_residual", "ppe_converged",
-                "n_surface", "max_divergence")
+                "n_surface", "max_divergence", "particles_removed")
         return {k: np.array([getattr(r, k) for r in self.history]) for k in keys}
 
     def summary(self):
@@ -99,6 +118,7 @@ class Result:
             if self.scheme.shifting else None,
             "resolution": self.scene.resolution,
             "n_fluid": s.n_fluid,
+            "particles_removed": int(np.sum(h["particles_removed"])) if len(h["step"]) else 0,
             "n_wall": s.n - s.n_fluid,
             "steps": len(self.history),
             "t_end": s.t,
@@ -123,6 +143,8 @@ class Result:
             "max_divergence": float(np.max(h["max_divergence"])) if len(iters) else 0.0,
             "kinetic_energy": self.diagnostics["kinetic_energy"][-1],
             "max_speed_over_run": float(max(self.diagnostics["max_speed"])),
+            "min_fluid_distance_dx": float(np.nanmin(self.diagnostics["min_fluid_distance"]))
+            / self.model.dx,
             "status": "failed" if self.failure else ("interrupted" if self.interrupted
                                                       else "completed"),
             "run_id": self.run_id,

@@ -200,3 +200,28 @@ def find_pairs(x, y, h, kernel_code=0, periodic=None, fluid=None, reach=2):
     _search(x, y, xs, ys, cell, cstart, order, nx, ny, per_x, per_y, lx, ly, rc, h,
             kernel_code, False, start, nbr, rx, ry, w, f, active, work_blocks(start, BLOCKS))
     return PairList(start, nbr, rx, ry, w, f, h)
+
+
+@njit(**JIT_FLAGS)
+def _nearest_pair(start, nbr, rx, ry, include):
+    best = np.inf
+    for i in range(len(start) - 1):
+        if not include[i]:
+            continue
+        for k in range(start[i], start[i + 1]):
+            if include[nbr[k]]:
+                r2 = rx[k] * rx[k] + ry[k] * ry[k]
+                if r2 < best:
+                    best = r2
+    return np.sqrt(best)
+
+
+def nearest_pair_distance(pairs, include):
+    """min |r_ij| over the listed pairs with both i and j in ``include`` (inf if none).
+
+    Two particles much closer than dx get almost no kernel gradient from each other
+    (W'(0) = 0), so nothing in the scheme pushes them apart, and at one point their rows
+    of the pressure system coincide (singular)."""
+    return float(_nearest_pair(pairs.start, pairs.nbr, pairs.rx, pairs.ry,
+                               np.asarray(include, np.bool_)))
+

@@ -33,6 +33,11 @@ class State:
         return State(self.x.copy(), self.y.copy(), self.ux.copy(), self.uy.copy(),
                      self.p.copy(), self.is_fluid.copy(), self.vol.copy(), self.t, self.step)
 
+    def keep(self, mask):
+        """Keep only the particles where ``mask`` is True (in place, order preserved)."""
+        for name in ("x", "y", "ux", "uy", "p", "is_fluid", "vol"):
+            setattr(self, name, getattr(self, name)[mask])
+
     def arrays(self):
         """Arrays for a snapshot file: positions, velocities, pressure, particle kind."""
         return dict(x=self.x, y=self.y, ux=self.ux, uy=self.uy, p=self.p,
@@ -71,7 +76,8 @@ class Model:
     closed_box: bool
     velocity_scale: float
     pressure_scale: float
-    domain: tuple              # (xmin, xmax, ymin, ymax): leaving it is an error
+    domain: tuple              # (xmin, xmax, ymin, ymax): leaving it is an error ...
+    outflow: bool = False      # ... unless True: then the particle is removed and counted
 
     def __post_init__(self):
         self.kernel_code = kernel_code(self.kernel)
