@@ -256,6 +256,15 @@ def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
     assert sc.after_step(st) == 0    # the run sums the counts (result.scene_corrections)
 
 
+def test_the_wall_safeguard_is_a_switch():
+    sc = make_scene("spheric2", 16, wall_safeguard="off")
+    model, st = sc.build(3)
+    f = np.nonzero(st.is_fluid)[0][0]
+    st.y[f] = -0.01
+    assert sc.after_step(st) == 0 and st.y[f] == -0.01
+    assert make_scene("spheric2", 16).wall_safeguard is True
+
+
 def test_compare_keeps_a_failed_run(tmp_path, monkeypatch):
     import isph_teach.simulation.loop as simmod
     from isph_teach.studies.compare import run_one

@@ -50,6 +50,9 @@ class Spheric2Scene(Scene):
     wall_height = Param(1.5, "m", "height of the end walls (experiment: 1 m; in 2D the "
                          "run-up on the left wall reaches 1 m at t = 0.93 s)",
                          0.6, 10.0)
+    wall_safeguard = Param(True, "-", "mirror a fluid particle found inside a solid back out "
+                           "(not the paper's method; counted as wall_corrections; off: "
+                           "delta-isph fails at t = 2.06 s at H/dx 32)", kind="bool")
     TANK_LENGTH = 3.22
     DEPTH = 0.55
     COLUMN_X0 = 1.992
@@ -141,8 +144,10 @@ class Spheric2Scene(Scene):
         two particles put on the same corner coincide, and a zero distance makes the
         pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method; the run's
         summary counts the corrections (``wall_corrections``) so that one sees how often it
-        acts.
+        acts. ``wall_safeguard`` off switches it off.
         """
+        if not self.wall_safeguard:
+            return 0
         g = self.geometry()
         f = np.nonzero(state.is_fluid)[0]
         x, y = state.x[f], state.y[f]
