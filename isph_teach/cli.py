@@ -35,6 +35,18 @@ def _positive(name):
     return parse
 
 
+def _fraction(name):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not (0 <= v <= 1):
+            raise argparse.ArgumentTypeError(f"{name} must be a number in [0, 1], got {text!r}")
+        return v
+    return parse
+
+
 def _nonneg(name):
     def parse(text):
         try:
@@ -72,6 +84,10 @@ def build_parser():
                    help="A in dr = -A h |u| dt grad C (default 2, or the scene's)")
     r.add_argument("--shifting-correct-velocity", choices=("on", "off"),
                    help="Taylor-correct the velocity of a shifted particle")
+    r.add_argument("--volume-correction", type=_fraction("--volume-correction"), default=0.0,
+                   metavar="BETA", help="relaxed density invariance in the pressure equation, "
+                   "the fraction of a particle's volume error corrected per step (default 0: "
+                   "off, the paper's scheme)")
     r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
     r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="auto")
     r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,
@@ -219,7 +235,9 @@ def cmd_run(args):
         # delta / alpha left at None take the scheme's default (0 where it has no such term)
         scheme = make_scheme(args.scheme, delta=args.delta, alpha=args.alpha, shifting=shifting,
                              shifting_coefficient=args.shifting_coefficient,
-                             shifting_correct_velocity=correct, solver=solver).resolved(scene)
+                             shifting_correct_velocity=correct,
+                             volume_correction=args.volume_correction,
+                             solver=solver).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))
         if args.max_ppe_failures < 1:

@@ -91,6 +91,8 @@ class Scheme(ABC):
     (2 in a full 2D support; Lee et al. 2008 use 1.5), for schemes and shifting that
     detect the surface;
     renormalise: renormalised G- inside the delta term (the paper: no noticeable change);
+    volume_correction: beta of the relaxed density invariance added to the pressure
+    equation (0: off, the paper's scheme; :mod:`isph_teach.pressure.volume_correction`);
     solver: how the pressure system is solved (:class:`~isph_teach.solvers.linear.SolverSettings`).
     """
 
@@ -108,6 +110,7 @@ class Scheme(ABC):
     shifting_correct_velocity: bool | None = None
     free_surface_threshold: float = 1.5
     renormalise: bool = False
+    volume_correction: float = 0.0
     solver: SolverSettings = field(default_factory=SolverSettings)
 
     @classmethod
@@ -144,6 +147,11 @@ class Scheme(ABC):
         if a is not None and not (isinstance(a, (int, float)) and math.isfinite(a)
                                   and 0 < a <= 50):
             raise ValueError(f"shifting_coefficient must be a number in (0, 50], got {a!r}")
+        b = self.volume_correction
+        if not (isinstance(b, (int, float)) and not isinstance(b, bool) and math.isfinite(b)
+                and 0 <= b <= 1):
+            raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
+                             f"a particle's volume error corrected per step), got {b!r}")
         if not isinstance(self.solver, SolverSettings):
             raise TypeError(f"solver must be a SolverSettings, got {self.solver!r}")
 
@@ -205,4 +213,6 @@ class Scheme(ABC):
         if self.shifting and not self.default_shifting:
             text += f" + shifting (A={self.shifting_coefficient:g}" + (
                 ", velocity corrected)" if self.shifting_correct_velocity else ")")
+        if self.volume_correction > 0:
+            text += f" + volume correction (beta={self.volume_correction:g})"
         return text

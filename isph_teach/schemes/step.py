@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..pressure.assembly import Scratch
+from ..pressure.volume_correction import volume_correction_rhs
 from ..pressure.wall_rows import wall_levels
 from ..solvers.linear import solve_linear
 from ..solvers.two_level import cell_aggregates
@@ -127,6 +128,14 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
         scratch=None if workspace is None else workspace["scratch"])
     if workspace is not None:
         workspace["row_lengths"] = system.row_lengths
+    if scheme.volume_correction > 0:
+        if model.kernel_sum_reference is None:
+            raise ValueError("volume_correction needs the initial kernel sum C_0: run() sets "
+                             "model.kernel_sum_reference (pressure.volume_correction."
+                             "reference_kernel_sum)")
+        system.b = system.b + volume_correction_rhs(
+            pairs, vol, f, system.fixed, model.w0, model.rho, dt, scheme.volume_correction,
+            model.kernel_sum_reference)
     if aggregates is None:
         aggregates = scheme.solver_settings(model).preconditioner == "two-level"
     if aggregates:

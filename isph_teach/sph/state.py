@@ -78,6 +78,7 @@ class Model:
     pressure_scale: float
     domain: tuple              # (xmin, xmax, ymin, ymax): leaving it is an error ...
     outflow: bool = False      # ... unless True: then the particle is removed and counted
+    kernel_sum_reference: float | None = None   # C_0 of the volume correction (run() sets it)
 
     def __post_init__(self):
         self.kernel_code = kernel_code(self.kernel)

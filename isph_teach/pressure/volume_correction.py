@@ -1,0 +1,50 @@
+r"""An optional volume correction of the pressure equation: a relaxed density invariance.
+
+The projection of eq. (3) makes the discrete velocity divergence vanish, but it does not see
+the particle positions: the errors of the position update add up, and a violent flow ends
+with its water spread over more area than it started with (SPHERIC Test 2 at H/dx 32,
+delta-isph: +4 % after 6 s). Asai et al. (2012, J. Appl. Math. 2012, 139583) add to the
+right-hand side a relaxed form of the density-invariance condition of Shao & Lo (2003); in
+the form used here the new velocity is asked for a divergence that brings a particle's
+kernel sum :math:`C_i = \sum_j \omega_j W_{ij}` back toward its initial value :math:`C_0`
+in about :math:`1/\beta` steps:
+
+.. math::  D^-\{\mathbf u^{n+1}\}_i = \frac{\beta}{\Delta t}\,\frac{C_i - C_0}{C_0}
+
+(a spread-out particle, :math:`C_i < C_0`, is asked to converge). Since
+:math:`\mathbf u^{n+1} = \mathbf u^* - (\Delta t/\rho)\,G^+\{p\}`, the pressure equation
+:math:`-D^-\{G^+\{p\}\} = -(\rho/\Delta t)\,D^-\{\mathbf u^*\}` gains
+:math:`\rho\,\beta\,(C_i - C_0)/(C_0\,\Delta t^2)` on its right-hand side. Only fluid
+particles with a full support get it (wall particles counted): near a free surface the
+kernel sum is low because the support is cut, not because the water spread. Both
+:math:`C_i` and :math:`\mathrm{div}\,\mathbf r_i = -\sum_j \omega_j \mathbf r_{ij}\cdot
+\nabla W_{ij}` (2 in a full support) scale with the number density, a cut support lowers
+div r more, so the test is on their ratio: :math:`\mathrm{div}\,\mathbf r_i\, C_0 / C_i
+\ge 1.9` (a test on div r alone would switch the term off in water that spread by more
+than 2.5 %). :math:`C_0` is the mean kernel sum over the fluid particles with
+:math:`\mathrm{div}\,\mathbf r_i \ge 1.9` at t = 0, so on the initial lattice the term
+is zero to within the lattice's own spread of :math:`C_i`.
+"""
+import numpy as np
+
+from ..sph.neighbours import find_pairs
+from ..sph.operators import kernel_sum, position_divergence
+
+FULL_SUPPORT = 1.9    # div r (C_0 / C) at or above which a support counts as full
+
+
+def reference_kernel_sum(state, model):
+    """C_0: the mean kernel sum (every particle counted) over the fluid particles of
+    ``state`` with a full support (all fluid particles if none has)."""
+    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic)
+    c = kernel_sum(pairs, state.vol, model.w0, np.ones(state.n, np.bool_))
+    inner = state.is_fluid & (position_divergence(pairs, state.vol) >= FULL_SUPPORT)
+    return float(np.mean(c[inner if inner.any() else state.is_fluid]))
+
+
+def volume_correction_rhs(pairs, vol, is_fluid, fixed, w0, rho, dt, beta, c_ref):
+    """rho beta (C_i - C_0) / (C_0 dt^2) on solved fluid rows with a full support
+    (div r_i C_0 / C_i >= FULL_SUPPORT), 0 elsewhere."""
+    c = kernel_sum(pairs, vol, w0, np.ones(pairs.n, np.bool_))
+    rows = is_fluid & ~fixed & (position_divergence(pairs, vol) * c_ref >= FULL_SUPPORT * c)
+    return np.where(rows, rho * beta * (c - c_ref) / (c_ref * dt * dt), 0.0)

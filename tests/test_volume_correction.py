@@ -1,0 +1,67 @@
+"""The optional volume correction of the pressure equation (pressure/volume_correction.py)."""
+import math
+
+import numpy as np
+import pytest
+
+from isph_teach import make_scene, make_scheme, run
+from isph_teach.cli import main
+from isph_teach.pressure.volume_correction import (FULL_SUPPORT, reference_kernel_sum,
+                                                   volume_correction_rhs)
+from isph_teach.sph.neighbours import find_pairs
+from isph_teach.sph.operators import kernel_sum, position_divergence
+
+
+def test_the_term_asks_spread_out_water_to_converge_and_leaves_the_surface_alone():
+    """Water spread 5 % in each direction: C_i falls to about C_0 / 1.1, and the term is
+    rho beta (C_i - C_0) / (C_0 dt^2) < 0 on full-support fluid rows only, although div r
+    fell below 1.9 everywhere (the support test is on div r C_0 / C)."""
+    model, state = make_scene("hydrostatic", 16).build(3)
+    c0 = reference_kernel_sum(state, model)
+    f = state.is_fluid
+    state.x[f] *= 1.05
+    state.y[f] *= 1.05
+    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, None)
+    fixed = np.zeros(state.n, np.bool_)
+    rho, dt, beta = 1000.0, 1e-3, 0.05
+    rhs = volume_correction_rhs(pairs, state.vol, f, fixed, model.w0, rho, dt, beta, c0)
+    c = kernel_sum(pairs, state.vol, model.w0, np.ones(state.n, np.bool_))
+    full = f & (position_divergence(pairs, state.vol) * c0 / c >= FULL_SUPPORT)
+    deep = f & (state.x > 0.3) & (state.x < 0.7) & (state.y > 0.2) & (state.y < 0.6)
+    assert not np.any(deep & (position_divergence(pairs, state.vol) >= FULL_SUPPORT))
+    assert deep.sum() > 20 and np.all(full[deep])
+    assert np.allclose(rhs[full], rho * beta * (c[full] - c0) / (c0 * dt * dt), rtol=1e-13)
+    assert np.all(rhs[deep] < 0)
+    assert np.all(c[deep] / c0 == pytest.approx(1 / 1.05**2, rel=0.02))
+    assert np.all(rhs[~full] == 0.0) and (f & ~full).sum() > 10      # the surface rows
+
+
+def test_the_dam_break_keeps_its_volume_with_the_correction():
+    """Dam break, 16 particles per column width, to T = 8: without the term the water ends
+    2.2 % spread out (volume_change, from the interior kernel sum); with beta = 0.02 within
+    0.5 %, the front unchanged within 0.005 (against the MPS front, where it is found)."""
+    out = {}
+    for beta in (0.0, 0.02):
+        r = run("dambreak", "delta-isph", resolution=16, t_end=8 / math.sqrt(2 * 9.81 / 0.05715),
+                volume_correction=beta)
+        out[beta] = r.summary()
+    assert out[0.0]["volume_change"] > 0.015
+    assert abs(out[0.02]["volume_change"]) < 0.005
+    if "front_vs_mps_max_abs_dZ" in out[0.0]:
+        assert out[0.02]["front_vs_mps_max_abs_dZ"] == pytest.approx(
+            out[0.0]["front_vs_mps_max_abs_dZ"], abs=0.005)
+
+
+def test_the_tank_at_rest_stays_at_rest_with_the_correction():
+    r = run("hydrostatic", "delta-isph", resolution=16, t_end=2.0, volume_correction=0.05)
+    s = r.summary()
+    assert s["max_speed_over_run"] / math.sqrt(9.81) < 0.01 and s["max_displacement_dx"] < 0.2
+
+
+def test_volume_correction_errors_speak_the_interface(capsys):
+    with pytest.raises(ValueError, match=r"volume_correction must be a number in \[0, 1\]"):
+        make_scheme("delta-isph", volume_correction=2.0)
+    assert "volume correction (beta=0.1)" in make_scheme("isph", volume_correction=0.1).describe()
+    with pytest.raises(SystemExit):
+        main(["run", "hydrostatic", "--resolution", "8", "--volume-correction", "-1"])
+    assert "--volume-correction must be a number in [0, 1], got '-1'" in capsys.readouterr().err
