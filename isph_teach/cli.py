@@ -88,6 +88,10 @@ def build_parser():
                    metavar="BETA", help="relaxed density invariance in the pressure equation, "
                    "the fraction of a particle's volume error corrected per step (default 0: "
                    "off, the paper's scheme)")
+    r.add_argument("--pair-separation", type=_fraction("--pair-separation"), default=0.0,
+                   metavar="DX", help="push fluid particles closer than this many dx to "
+                   "another particle apart after each step (default 0: off, the paper's "
+                   "scheme; 0.5: pairs only)")
     r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
     r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="auto")
     r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,
@@ -237,6 +241,7 @@ def cmd_run(args):
                              shifting_coefficient=args.shifting_coefficient,
                              shifting_correct_velocity=correct,
                              volume_correction=args.volume_correction,
+                             pair_separation=args.pair_separation,
                              solver=solver).resolved(scene)
         rule = TimeStepRule(dt=args.dt) if args.dt else TimeStepRule(
             **({"cfl": args.cfl} if args.cfl else {}))

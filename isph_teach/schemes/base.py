@@ -93,6 +93,9 @@ class Scheme(ABC):
     renormalise: renormalised G- inside the delta term (the paper: no noticeable change);
     volume_correction: beta of the relaxed density invariance added to the pressure
     equation (0: off, the paper's scheme; :mod:`isph_teach.pressure.volume_correction`);
+    pair_separation: fluid particles closer than this many dx to another particle are
+    pushed apart after each step (0: off, the paper's scheme; 0.5 pushes only pairs;
+    :mod:`isph_teach.schemes.pair_separation`);
     solver: how the pressure system is solved (:class:`~isph_teach.solvers.linear.SolverSettings`).
     """
 
@@ -111,6 +114,7 @@ class Scheme(ABC):
     free_surface_threshold: float = 1.5
     renormalise: bool = False
     volume_correction: float = 0.0
+    pair_separation: float = 0.0
     solver: SolverSettings = field(default_factory=SolverSettings)
 
     @classmethod
@@ -152,6 +156,11 @@ class Scheme(ABC):
                 and 0 <= b <= 1):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
                              f"a particle's volume error corrected per step), got {b!r}")
+        d = self.pair_separation
+        if not (isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d)
+                and 0 <= d <= 1):
+            raise ValueError(f"pair_separation must be a distance in dx in [0, 1] (0.5: "
+                             f"pairs only), got {d!r}")
         if not isinstance(self.solver, SolverSettings):
             raise TypeError(f"solver must be a SolverSettings, got {self.solver!r}")
 
@@ -215,4 +224,6 @@ class Scheme(ABC):
                 ", velocity corrected)" if self.shifting_correct_velocity else ")")
         if self.volume_correction > 0:
             text += f" + volume correction (beta={self.volume_correction:g})"
+        if self.pair_separation > 0:
+            text += f" + pair separation ({self.pair_separation:g} dx)"
         return text

@@ -10,8 +10,8 @@ eq. (8)'s term are accelerations.
 3. the scheme's pressure equation at r* (eq. 3, or eq. 11), solved for p^{n+1};
 4. :func:`correct_velocity` -- u^{n+1} = u* - (dt / rho) G{p^{n+1}} on the fluid (eq. 6,
    G the scheme's gradient, G+ by default);
-5. :func:`update_positions` -- r^{n+1} = r* + dt (u^{n+1} - u^n) (eq. 7), then optional
-   shifting.
+5. :func:`update_positions` -- r^{n+1} = r* + dt (u^{n+1} - u^n) (eq. 7), then the optional
+   pair separation and shifting.
 """
 import time
 from dataclasses import dataclass
@@ -25,6 +25,7 @@ from ..solvers.linear import solve_linear
 from ..solvers.two_level import cell_aggregates
 from ..sph import operators as op
 from ..sph.neighbours import find_pairs
+from .pair_separation import separate_pairs
 from .shifting import shift_positions
 
 
@@ -44,6 +45,7 @@ class StepRecord:
     residual_history: list
     ppe_preconditioner: str = ""
     particles_removed: int = 0      # fluid particles that left an outflow domain (the loop)
+    particles_separated: int = 0    # fluid particles moved apart by pair_separation
 
 
 def predict_positions(state, model, dt):
@@ -201,6 +203,9 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
     correct_velocity(state, ux_s, uy_s, gx, gy, model.rho, dt)
     update_positions(state, un_x, un_y, dt)
     div_new = op.divergence_minus(pairs, vol, state.ux, state.uy)
+    separated = 0
+    if scheme.pair_separation > 0:
+        separated = separate_pairs(state, pairs, model, scheme.pair_separation, dt)
     if scheme.shifting:
         shift_positions(state, pairs, model, scheme.shifting_coefficient, dt, surface,
                         scheme.shifting_correct_velocity)
@@ -219,5 +224,6 @@ def advance(state, model, scheme, dt, phases=None, workspace=None):
         n_surface=int(system.surface.sum()),
         max_divergence=float(np.max(np.abs(div_new[f]))) if f.any() else 0.0,
         residual_history=info.history,
+        particles_separated=separated,
     )
     return rec, pairs, level

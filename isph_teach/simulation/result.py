@@ -99,7 +99,7 @@ class Result:
     def history_arrays(self):
         """Per-step arrays: step, t, dt, ppe_iterations, ppe_residual, ppe_converged, ..."""
         keys = ("step", "t", "dt", "ppe_iterations", "ppe_residual", "ppe_converged",
-                "n_surface", "max_divergence", "particles_removed")
+                "n_surface", "max_divergence", "particles_removed", "particles_separated")
         return {k: np.array([getattr(r, k) for r in self.history]) for k in keys}
 
     def summary(self):
@@ -119,6 +119,8 @@ class Result:
             "resolution": self.scene.resolution,
             "n_fluid": s.n_fluid,
             "particles_removed": int(np.sum(h["particles_removed"])) if len(h["step"]) else 0,
+            "particles_separated": int(np.sum(h["particles_separated"]))
+            if len(h["step"]) else 0,
             "n_wall": s.n - s.n_fluid,
             "steps": len(self.history),
             "t_end": s.t,
