@@ -79,3 +79,22 @@ def test_pair_separation_errors_speak_the_interface(capsys):
     with pytest.raises(SystemExit):
         main(["run", "hydrostatic", "--resolution", "8", "--pair-separation", "2"])
     assert "--pair-separation must be a number in [0, 1], got '2'" in capsys.readouterr().err
+
+
+def test_spheric2_holds_without_the_mirror_at_coarse_resolution_only_with_both_options():
+    """SPHERIC Test 2 at H/dx 16 with the wall safeguard off: the paper's scheme runs away at
+    t = 1.26 s; with pair separation (0.5 dx) and the volume correction (beta = 0.02) it
+    reaches 6 s with its particles apart and its volume kept (at H/dx 64 it does not: the
+    issue's note)."""
+    from isph_teach.simulation.errors import SimulationError
+    with pytest.raises(SimulationError, match="ran away") as err:
+        run("spheric2", "delta-isph", resolution=16, t_end=1.5,
+            params={"wall_safeguard": "off"})
+    assert 1.0 < err.value.result.failure_t < 1.5
+    r = run("spheric2", "delta-isph", resolution=16, t_end=6.0, params={"wall_safeguard": "off"},
+            pair_separation=0.5, volume_correction=0.02)
+    s = r.summary()
+    assert s["status"] == "completed" and s["wall_corrections"] == 0
+    assert s["min_fluid_distance_dx"] > 0.1 and abs(s["volume_change"]) < 0.02
+    if "rms_error" in s["H2"]:                  # with the experiment in shared/reference
+        assert s["H2"]["rms_error"] < 0.05
