@@ -344,6 +344,8 @@ class TimeLoop:
             if removed:
                 rec.particles_removed = removed
                 self.workspace.clear()     # it holds per-particle arrays (speed only)
+                # the step's pairs number the particles before the removal: this step's
+                # diagnostics use the pairs at r^{n+1} instead of r*
                 ctx_pairs, level = neighbours_and_levels(state, model, result.scheme)
         if self._first:
             # the first step of a run (or of a resumed run) pays numba's compilation or the
