@@ -3,10 +3,10 @@ r"""An optional short-range separation of particle pairs (after Xu, Stansby & La
 Without it, fluid particles pair up: two particles much closer than dx feel almost no
 pressure force from each other, since the kernel's gradient vanishes at r = 0 (Wendland C2:
 :math:`W'(r) \propto r` near 0), so nothing pushes them apart, and pairs form wherever the
-flow squeezes the particles (the surge front of a dam break, the run-up jets). SPHERIC Test 2
-at H/dx 32, delta-isph: the closest fluid pair is 0.006 dx apart at t = 0.5 s and 6e-8 dx over
-the run (``min_fluid_distance_dx``). A pair carries one particle's worth of resolution for two,
-and three particles on one point make the pressure system singular.
+flow squeezes the particles (the surge front of a dam break, the run-up jets; in SPHERIC
+Test 2 at H/dx 32 the closest fluid pair, ``min_fluid_distance_dx``, is below 0.01 dx within
+0.5 s). A pair carries one particle's worth of resolution for two, and three particles on one
+point make the pressure system singular.
 
 After each step every fluid particle closer than :math:`r_c` (``pair_separation`` times dx) to
 another particle, fluid or wall, is moved away from it, with the inverse-square law of Xu et
