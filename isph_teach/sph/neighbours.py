@@ -224,4 +224,3 @@ def nearest_pair_distance(pairs, include):
     of the pressure system coincide (singular)."""
     return float(_nearest_pair(pairs.start, pairs.nbr, pairs.rx, pairs.ry,
                                np.asarray(include, np.bool_)))
-
