@@ -23,40 +23,29 @@ class UsageError(Exception):
     pass
 
 
-def _positive(name):
+def _number(name, accept, wanted):
+    """An argparse type: a float that ``accept`` takes, else "NAME must be WANTED"."""
     def parse(text):
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be a positive number, got {text!r}")
+        if not accept(v):
+            raise argparse.ArgumentTypeError(f"{name} must be {wanted}, got {text!r}")
         return v
     return parse
+
+
+def _positive(name):
+    return _number(name, lambda v: math.isfinite(v) and v > 0, "a positive number")
 
 
 def _fraction(name):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (0 <= v <= 1):
-            raise argparse.ArgumentTypeError(f"{name} must be a number in [0, 1], got {text!r}")
-        return v
-    return parse
+    return _number(name, lambda v: 0 <= v <= 1, "a number in [0, 1]")
 
 
 def _nonneg(name):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v) or v < 0:
-            raise argparse.ArgumentTypeError(f"{name} must be a number >= 0, got {text!r}")
-        return v
-    return parse
+    return _number(name, lambda v: math.isfinite(v) and v >= 0, "a number >= 0")
 
 
 class _Parser(argparse.ArgumentParser):
