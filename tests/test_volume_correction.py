@@ -6,8 +6,8 @@ import pytest
 
 from isph_teach import make_scene, make_scheme, run
 from isph_teach.cli import main
-from isph_teach.pressure.volume_correction import (FULL_SUPPORT, reference_kernel_sum,
-                                                   volume_correction_rhs)
+from isph_teach.pressure.volume_correction import FULL_SUPPORT, volume_correction_rhs
+from isph_teach.simulation.diagnostics import interior_kernel_sum
 from isph_teach.sph.neighbours import find_pairs
 from isph_teach.sph.operators import kernel_sum, position_divergence
 
@@ -17,7 +17,7 @@ def test_the_term_asks_spread_out_water_to_converge_and_leaves_the_surface_alone
     rho beta (C_i - C_0) / (C_0 dt^2) < 0 on full-support fluid rows only, although div r
     fell below 1.9 everywhere (the support test is on div r C_0 / C)."""
     model, state = make_scene("hydrostatic", 16).build(3)
-    c0 = reference_kernel_sum(state, model)
+    c0 = interior_kernel_sum(state, model, FULL_SUPPORT)
     f = state.is_fluid
     state.x[f] *= 1.05
     state.y[f] *= 1.05

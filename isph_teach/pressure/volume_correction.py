@@ -22,24 +22,15 @@ kernel sum is low because the support is cut, not because the water spread. Both
 div r more, so the test is on their ratio: :math:`\mathrm{div}\,\mathbf r_i\, C_0 / C_i
 \ge 1.9` (a test on div r alone would switch the term off in water that spread by more
 than 2.5 %). :math:`C_0` is the mean kernel sum over the fluid particles with
-:math:`\mathrm{div}\,\mathbf r_i \ge 1.9` at t = 0, so on the initial lattice the term
+:math:`\mathrm{div}\,\mathbf r_i \ge 1.9` at t = 0 (``interior_kernel_sum`` of
+:mod:`isph_teach.simulation.diagnostics` with that threshold; ``run()`` sets it), so on the initial lattice the term
 is zero to within the lattice's own spread of :math:`C_i`.
 """
 import numpy as np
 
-from ..sph.neighbours import find_pairs
 from ..sph.operators import kernel_sum, position_divergence
 
 FULL_SUPPORT = 1.9    # div r (C_0 / C) at or above which a support counts as full
-
-
-def reference_kernel_sum(state, model):
-    """C_0: the mean kernel sum (every particle counted) over the fluid particles of
-    ``state`` with a full support (all fluid particles if none has)."""
-    pairs = find_pairs(state.x, state.y, model.h, model.kernel_code, model.periodic)
-    c = kernel_sum(pairs, state.vol, model.w0, np.ones(state.n, np.bool_))
-    inner = state.is_fluid & (position_divergence(pairs, state.vol) >= FULL_SUPPORT)
-    return float(np.mean(c[inner if inner.any() else state.is_fluid]))
 
 
 def volume_correction_rhs(pairs, vol, is_fluid, fixed, w0, rho, dt, beta, c_ref):

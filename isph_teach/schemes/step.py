@@ -133,8 +133,8 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
     if scheme.volume_correction > 0:
         if model.kernel_sum_reference is None:
             raise ValueError("volume_correction needs the initial kernel sum C_0: run() sets "
-                             "model.kernel_sum_reference (pressure.volume_correction."
-                             "reference_kernel_sum)")
+                             "model.kernel_sum_reference (simulation.diagnostics."
+                             "interior_kernel_sum with threshold FULL_SUPPORT)")
         system.b = system.b + volume_correction_rhs(
             pairs, vol, f, system.fixed, model.w0, model.rho, dt, scheme.volume_correction,
             model.kernel_sum_reference)

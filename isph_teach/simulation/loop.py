@@ -12,7 +12,7 @@ import warnings
 
 import numpy as np
 
-from ..pressure.volume_correction import reference_kernel_sum
+from ..pressure.volume_correction import FULL_SUPPORT
 from ..pressure.wall_rows import wall_layers_needed
 from ..scenes import make_scene
 from ..scenes.base import Scene
@@ -132,7 +132,7 @@ def run(scene, scheme="delta-isph", *, resolution=None, t_end=1.0, timestep=None
     result.run_id = run_id
     result.volume_start = interior_kernel_sum(state, model)
     if scheme.volume_correction > 0:
-        model.kernel_sum_reference = reference_kernel_sum(state, model)
+        model.kernel_sum_reference = interior_kernel_sum(state, model, FULL_SUPPORT)
     snapshot_every = snapshot_every or scene.snapshot_every or t_end / 10.0
     loop = TimeLoop(result, timestep, t_end, snapshot_every, max_ppe_failures,
                     checkpoint_every, max_speed_factor, keep_checkpoints)
