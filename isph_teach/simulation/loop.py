@@ -379,11 +379,16 @@ class TimeLoop:
             self.next_snap += self.snapshot_every
 
 
+def outside_domain(state, model):
+    """The fluid particles outside ``model.domain``."""
+    x0, x1, y0, y1 = model.domain
+    return state.is_fluid & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))
+
+
 def remove_outflow(state, model):
     """Remove the fluid particles outside ``model.domain`` (an outflow domain: the water
     leaves over a wall top); return how many."""
-    x0, x1, y0, y1 = model.domain
-    out = state.is_fluid & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))
+    out = outside_domain(state, model)
     n = int(out.sum())
     if n:
         state.keep(~out)
@@ -404,9 +409,9 @@ def _check_state(state, model, rec, speed_limit=math.inf):
                               f"(TimeStepRule(cfl=...) or TimeStepRule(dt=...); --cfl or --dt)",
                               rec.step,
                               rec.t)
-    x0, x1, y0, y1 = model.domain
-    out = f & ((state.x < x0) | (state.x > x1) | (state.y < y0) | (state.y > y1))
+    out = outside_domain(state, model)
     if out.any():
+        x0, x1, y0, y1 = model.domain
         raise SimulationError(f"{int(out.sum())} particle(s) left the domain "
                               f"[{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]", rec.step, rec.t)
 
