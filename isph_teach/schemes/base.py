@@ -74,6 +74,11 @@ def schemes_with(coefficient):
     return [n for n, c in SCHEMES.items() if coefficient in c.coefficients]
 
 
+def _in_unit_interval(v):
+    """A number (not a bool) in [0, 1]."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v <= 1
+
+
 @dataclass(frozen=True)
 class Scheme(ABC):
     """A scheme and its switches (fields), and the declarations that make it that scheme.
@@ -151,16 +156,13 @@ class Scheme(ABC):
         if a is not None and not (isinstance(a, (int, float)) and math.isfinite(a)
                                   and 0 < a <= 50):
             raise ValueError(f"shifting_coefficient must be a number in (0, 50], got {a!r}")
-        b = self.volume_correction
-        if not (isinstance(b, (int, float)) and not isinstance(b, bool) and math.isfinite(b)
-                and 0 <= b <= 1):
+        if not _in_unit_interval(self.volume_correction):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
-                             f"a particle's volume error corrected per step), got {b!r}")
-        d = self.pair_separation
-        if not (isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d)
-                and 0 <= d <= 1):
+                             f"a particle's volume error corrected per step), got "
+                             f"{self.volume_correction!r}")
+        if not _in_unit_interval(self.pair_separation):
             raise ValueError(f"pair_separation must be a distance in dx in [0, 1] (0.5: "
-                             f"pairs only), got {d!r}")
+                             f"pairs only), got {self.pair_separation!r}")
         if not isinstance(self.solver, SolverSettings):
             raise TypeError(f"solver must be a SolverSettings, got {self.solver!r}")
 
