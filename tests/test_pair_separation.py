@@ -82,15 +82,16 @@ def test_pair_separation_errors_speak_the_interface(capsys):
 
 
 def test_spheric2_holds_without_the_mirror_at_coarse_resolution_only_with_both_options():
-    """SPHERIC Test 2 at H/dx 16 with the wall safeguard off: the paper's scheme runs away at
-    t = 1.26 s; with pair separation (0.5 dx) and the volume correction (beta = 0.02) it
-    reaches 6 s with its particles apart and its volume kept (at H/dx 64 it does not: the
-    issue's note)."""
+    """SPHERIC Test 2 at H/dx 16 with the wall safeguard off: the paper's scheme runs away
+    after the impact (t > 1 s) and before 6 s; with pair separation (0.5 dx) and the volume
+    correction (beta = 0.02) it reaches 6 s with its particles apart and its volume kept (at
+    H/dx 64 it does not: the issue's note). When the runaway comes depends on the machine's
+    rounding (1.26 s on an Intel Xeon, 2.50 s on an AMD EPYC), so only the window is tested."""
     from isph_teach.simulation.errors import SimulationError
     with pytest.raises(SimulationError, match="ran away") as err:
-        run("spheric2", "delta-isph", resolution=16, t_end=1.5,
+        run("spheric2", "delta-isph", resolution=16, t_end=6.0,
             params={"wall_safeguard": "off"})
-    assert 1.0 < err.value.result.failure_t < 1.5
+    assert 1.0 < err.value.result.failure_t < 6.0
     r = run("spheric2", "delta-isph", resolution=16, t_end=6.0, params={"wall_safeguard": "off"},
             pair_separation=0.5, volume_correction=0.02)
     s = r.summary()

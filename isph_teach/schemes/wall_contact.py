@@ -7,7 +7,7 @@ of a sheet one or two particles thick is a free-surface particle, p = 0, and the
 extrapolate about p = 0 from it, so nothing decelerates the sheet where it lands. In SPHERIC
 Test 2 the jet that overtops the box lands behind it at 4-6 m/s, particles pass through the
 wall particles and their pressure explodes (without the scene's mirror safeguard, delta-isph
-runs away at t = 1.26 s at H/dx 16 and 2.06 s at 32). Koshizuka, Nobe & Oka (1998, Int. J.
+runs away before 6 s at H/dx 16 and 32). Koshizuka, Nobe & Oka (1998, Int. J.
 Numer. Meth. Fluids 26, 751-769) met the same problem in MPS with a *collision model*: two
 particles closer than a collision distance that approach each other lose part of their
 relative normal velocity. A wall particle does not move, so here the fluid particle alone

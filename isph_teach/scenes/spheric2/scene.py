@@ -52,7 +52,7 @@ class Spheric2Scene(Scene):
                          0.6, 10.0)
     wall_safeguard = Param(True, "-", "mirror a fluid particle found inside a solid back out "
                            "(not the paper's method; counted as wall_corrections; off: "
-                           "delta-isph runs away at t = 1.26 s at H/dx 16, 2.06 s at 32)",
+                           "delta-isph runs away before 6 s at H/dx 16 and 32)",
                            kind="bool")
     TANK_LENGTH = 3.22
     DEPTH = 0.55
@@ -145,8 +145,9 @@ class Spheric2Scene(Scene):
         two particles put on the same corner coincide, and a zero distance makes the
         pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method; the run's
         summary counts the corrections (``wall_corrections``) so that one sees how often it
-        acts. ``wall_safeguard`` off switches it off: delta-isph then runs away at
-        t = 1.26 s (H/dx 16) and 2.06 s (32); with ``pair_separation=0.5`` and
+        acts. ``wall_safeguard`` off switches it off: delta-isph then runs away before 6 s at
+        H/dx 16 and 32 (when depends on the machine's rounding: at H/dx 16, t = 1.26 s on an
+        Intel Xeon and 2.50 s on an AMD EPYC, with the same code); with ``pair_separation=0.5`` and
         ``volume_correction=0.02`` it reaches 6 s at 16 and 32, but not at 64 (1.19 s: a
         thin sheet landing behind the box, pressures of 75 MPa). The scheme option
         ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`) is the general form of
