@@ -147,12 +147,12 @@ class Spheric2Scene(Scene):
         summary counts the corrections (``wall_corrections``) so that one sees how often it
         acts. ``wall_safeguard`` off switches it off: delta-isph then runs away before 6 s at
         H/dx 16 and 32 (when depends on the machine's rounding: t = 1.26 s and 2.06 s on an
-        Intel Xeon, 2.50 s and 1.12 s on an AMD EPYC, with the same code); with ``pair_separation=0.5`` and
-        ``volume_correction=0.02`` it reaches 6 s at 16 and 32, but not at 64 (1.19 s: a
-        thin sheet landing behind the box, pressures of 75 MPa). The scheme option
-        ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`) is the general form of
-        this safeguard, which needs no geometry: with it alone delta-isph reaches 6 s at 16
-        and 32.
+        Intel Xeon, 2.50 s and 1.12 s on an AMD EPYC, with the same code); with
+        ``pair_separation=0.5`` and ``volume_correction=0.02`` it reaches 6 s at 16 and 32,
+        but not at 64 (1.19 s: a thin sheet landing behind the box, pressures of 75 MPa). The
+        scheme option ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`) is the general
+        form of this safeguard, which needs no geometry: with it alone delta-isph reaches 6 s
+        at 16 and 32.
         """
         if not self.wall_safeguard:
             return 0
