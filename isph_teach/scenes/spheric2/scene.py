@@ -152,7 +152,8 @@ class Spheric2Scene(Scene):
         but not at 64 (1.19 s: a thin sheet landing behind the box, pressures of 75 MPa). The
         scheme option ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`) is the general
         form of this safeguard, which needs no geometry: with it alone delta-isph reaches 6 s
-        at 16 and 32.
+        at 16 (at 32 on an Intel Xeon; on an AMD EPYC two particles meet at 2.54 s, a pairing
+        the contact does not treat); with all three options, at 16, 32 and 64.
         """
         if not self.wall_safeguard:
             return 0
