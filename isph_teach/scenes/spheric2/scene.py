@@ -146,7 +146,7 @@ class Spheric2Scene(Scene):
         pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method; the run's
         summary counts the corrections (``wall_corrections``) so that one sees how often it
         acts. ``wall_safeguard`` off switches it off: delta-isph then runs away before 6 s at
-        H/dx 16 and 32 (when depends on the machine's rounding: t = 1.26 s and 2.06 s on an
+        H/dx 16 and 32 (when it does depends on the machine's rounding: t = 1.26 s and 2.06 s on an
         Intel Xeon, 2.50 s and 1.12 s on an AMD EPYC, with the same code); with
         ``pair_separation=0.5`` and ``volume_correction=0.02`` it reaches 6 s at 16 and 32,
         but not at 64 (1.19 s: a thin sheet landing behind the box, pressures of 75 MPa). The
