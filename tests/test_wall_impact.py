@@ -96,3 +96,15 @@ def test_jet_and_lid_counts_the_particles_at_the_lid():
 def test_a_broken_point_is_a_row_that_says_so():
     row = impact_point(dict(config="three options", h_over_dx=1, t_end_T=1.0))
     assert row["status"] == "error" and "h_over_dx" in row["error"]
+
+
+def test_the_one_option_off_runs_leave_out_each_option_once():
+    from isph_teach.bench.impact import CONFIGS, MAIN, ONE_OFF, OPTIONS
+    assert [p["config"] for p in points()] == [c for c in MAIN for _ in range(3)]
+    off = points(one_off=True)
+    assert {p["h_over_dx"] for p in off} == {40, 80} and len(off) == 2 * len(OPTIONS)
+    left_out = [set(OPTIONS) - set(CONFIGS[c]) for c in ONE_OFF]
+    assert sorted(map(sorted, left_out)) == sorted([k] for k in OPTIONS)   # each one, once
+    for c in ONE_OFF:
+        assert all(CONFIGS[c][k] == OPTIONS[k] for k in CONFIGS[c])
+    assert {p["h_over_dx"] for p in points(quick=True, one_off=True)} == {8}

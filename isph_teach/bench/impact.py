@@ -8,6 +8,10 @@ configurations, to T = t sqrt(g/H) = 6:
   (:mod:`isph_teach.schemes.wall_contact`, :mod:`isph_teach.schemes.pair_separation`,
   :mod:`isph_teach.pressure.volume_correction`).
 
+With ``--one-option-off`` (``points(one_off=True)``) it runs instead the three options with
+one of them left out (``no wall contact``, ``no pair separation``, ``no volume correction``)
+at H/dx 40 and 80: which option the impact suction comes from.
+
 For each run, the probe metrics of :func:`isph_teach.scenes.wall_impact.impact_metrics`
 (arrival, suction, first peak, plateau, in rho g H; ``low_*``: the same of the probe at
 0.05 H) and the run's status, volume change and closest fluid pair, and how high the jet
@@ -22,11 +26,16 @@ import time
 
 import numpy as np
 
+OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
 CONFIGS = {
     "paper": {},
-    "three options": dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02),
+    "three options": OPTIONS,
+    **{f"no {k.replace('_', ' ')}": {o: v for o, v in OPTIONS.items() if o != k} for k in OPTIONS},
 }
+MAIN = ("paper", "three options")
+ONE_OFF = tuple(f"no {k.replace('_', ' ')}" for k in OPTIONS)
 H_OVER_DX = (16, 40, 80)
+ONE_OFF_H_OVER_DX = (40, 80)
 T_END = 6.0
 SERIES_STEP = 0.02
 COLUMNS = ("config", "h_over_dx", "status", "arrival_T", "suction", "suction_T", "first_peak",
@@ -54,9 +63,12 @@ def jet_and_lid(snapshots, scene):
     return dict(jet_top_H=highest / H, lid_particles=most, lid_T=first)
 
 
-def points(quick=False):
-    res, t_end = ((8,), 3.0) if quick else (H_OVER_DX, T_END)
-    return [dict(config=c, h_over_dx=r, t_end_T=t_end) for c in CONFIGS for r in res]
+def points(quick=False, one_off=False):
+    """The suite's runs: ``MAIN`` at ``H_OVER_DX``, or with ``one_off`` the ``ONE_OFF``
+    configurations at ``ONE_OFF_H_OVER_DX``; ``quick``: at H/dx 8 to T = 3."""
+    configs, res = (ONE_OFF, ONE_OFF_H_OVER_DX) if one_off else (MAIN, H_OVER_DX)
+    res, t_end = ((8,), 3.0) if quick else (res, T_END)
+    return [dict(config=c, h_over_dx=r, t_end_T=t_end) for c in configs for r in res]
 
 
 def impact_point(point):
@@ -99,7 +111,7 @@ def impact_point(point):
 
 def plot(rows, path):
     import matplotlib.pyplot as plt
-    configs = list(CONFIGS)
+    configs = list(dict.fromkeys(r["config"] for r in rows))
     probes = (("series", "y = 0.2 H"), ("low_series", "y = 0.05 H"))
     fig, axes = plt.subplots(len(probes), len(configs), figsize=(5.2 * len(configs), 6.6),
                              sharex=True, sharey=True, squeeze=False)
@@ -134,7 +146,8 @@ def main(args):
               + (f", suction {row['suction']:.3f}, first peak {row['first_peak']:.3f}, "
                  f"plateau {row['plateau']:.3f}" if row.get("status") != "error" else
                  f" ({row.get('error')})"), flush=True)
-    rows = sweep(points(quick=args.quick), max_workers=args.workers, progress=progress,
+    rows = sweep(points(quick=args.quick, one_off=args.one_option_off),
+                 max_workers=args.workers, progress=progress,
                  worker=impact_point)
     lines = header("wall-impact suite", machine, args.argv,
                    f"workers {args.workers}, one thread each; T = t sqrt(g/H), pressures in "
