@@ -1,4 +1,4 @@
-"""The lesson series as a whole: ten numbered notebooks, each with the anatomy of a lesson,
+"""The lesson series as a whole: eleven numbered notebooks, each with the anatomy of a lesson,
 stored executed, with nbval markers as cell tags (the notebooks themselves run under nbval in
 ``make test``)."""
 import json
@@ -9,7 +9,8 @@ import pytest
 NOTEBOOKS = pathlib.Path(__file__).resolve().parents[1] / "notebooks"
 LESSONS = ("00_quickstart", "01_projection", "02_adjoint_operators", "03_checkerboarding",
            "04_delta_term", "05_ppe_iterations", "06_speed_vs_accuracy",
-           "07_stability_at_the_extremes", "08_spheric2", "09_your_own_scheme")
+           "07_stability_at_the_extremes", "08_spheric2", "09_your_own_scheme",
+           "10_walls_and_pairs")
 
 
 def test_the_series_is_complete_and_nothing_else_is_in_it():
@@ -46,3 +47,4 @@ def test_a_lesson_is_stored_executed_with_its_markers_as_tags(name):
                 "nbval-raises-exception"), t
         assert c["execution_count"] is not None, f"{name}: a cell stored unexecuted"
         assert not [o for o in c["outputs"] if o["output_type"] == "error"], name
+

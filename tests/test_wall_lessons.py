@@ -1,0 +1,94 @@
+"""The helpers of notebooks/10_walls_and_pairs (isph_teach.studies.wall_lessons)."""
+import json
+import math
+import os
+
+import matplotlib
+import numpy as np
+import pytest
+
+from isph_teach import run
+from isph_teach.studies import wall_lessons as wl
+
+matplotlib.use("Agg")
+DATA = os.path.join(os.path.dirname(__file__), "..", "data")
+
+
+def test_kernel_push_is_largest_at_half_h_and_linear_at_zero():
+    r = np.linspace(0.0, 2.6, 2601)
+    push = wl.kernel_push(r)
+    assert push[0] == 0.0 and push[-1] == 0.0
+    assert r[np.argmax(push)] == pytest.approx(0.65, abs=1e-3)     # q = 1/2, h = 1.3 dx
+    assert push.max() == pytest.approx(1.0, abs=1e-6)
+    # W'(r) = -(35 / 4 pi h^3) q (1 - q/2)^3: the share is that over its value at q = 1/2
+    q = 0.3 / 1.3
+    assert wl.kernel_push(0.3) == pytest.approx(q * (1 - q / 2) ** 3 / (0.5 * 0.75 ** 3))
+    assert isinstance(wl.kernel_push(0.3), float)
+    with pytest.raises(ValueError, match="distances >= 0"):
+        wl.kernel_push(-0.1)
+    with pytest.raises(ValueError, match="distances >= 0"):
+        wl.kernel_push([0.1, float("nan")])
+
+
+def test_outcome_reads_a_completed_and_a_failed_summary():
+    done = wl.outcome({"status": "completed", "t_end": 6.0, "wall_corrections": 3,
+                       "wall_contacts": 4, "particles_separated": 5,
+                       "min_fluid_distance_dx": 0.2, "volume_change": 0.01,
+                       "P3": {"noise_index": 350.0}})
+    assert done == dict(status="completed", t_reached=6.0, wall_corrections=3, wall_contacts=4,
+                        particles_separated=5, min_fluid_distance_dx=0.2, volume_change=0.01,
+                        P3_noise_index=350.0)
+    failed = wl.outcome({"status": "failed", "t_end": 1.3, "last_good_t": 1.3,
+                         "failure_t": 1.31, "min_fluid_distance_dx": None})
+    assert failed["t_reached"] == 1.3 and failed["wall_corrections"] == 0
+    assert math.isnan(failed["min_fluid_distance_dx"]) and math.isnan(failed["P3_noise_index"])
+    lines = wl.outcome_table({"a run": done, "a failed run": failed})
+    assert len(lines) == 3 and "P3 noise index" in lines[0]
+    assert lines[1].split()[-2:] == ["350", "Pa"] and lines[2].split()[-1] == "-"
+    assert len({len(line) for line in lines}) == 1                 # aligned columns
+
+
+def test_committed_outcomes_are_the_committed_summaries():
+    rows = wl.committed_outcomes(os.path.join(DATA, "spheric2"))
+    assert list(rows) == [label for label, _ in wl.COMMITTED_64]
+    for label, folder in wl.COMMITTED_64:
+        with open(os.path.join(DATA, "spheric2", folder, "summary.json")) as fh:
+            s = json.load(fh)
+        assert rows[label]["P3_noise_index"] == s["P3"]["noise_index"]
+        assert rows[label]["wall_corrections"] == s["wall_corrections"]
+        assert rows[label]["volume_change"] == s["volume_change"]
+
+
+def test_impact_records_select_one_resolution(tmp_path):
+    path = tmp_path / "series.csv"
+    path.write_text("# a comment line\nconfig,h_over_dx,T,P_smoothed,low_P_smoothed\n"
+                    "paper,16,2.0,0.0,0.1\npaper,16,2.1,0.5,0.2\npaper,40,2.0,9,9\n"
+                    "three options,16,2.0,-0.1,0.3\n")
+    rec = wl.impact_records(path, 16)
+    assert list(rec) == ["paper", "three options"]
+    T, P, low = rec["paper"]
+    assert np.array_equal(T, [2.0, 2.1]) and np.array_equal(P, [0.0, 0.5])
+    assert np.array_equal(low, [0.1, 0.2])
+    with pytest.raises(ValueError, match="no series at h_over_dx = 80"):
+        wl.impact_records(path, 80)
+    committed = wl.impact_records(os.path.join(DATA, "wall_impact", "impact_series.csv"), 80)
+    assert set(committed) == {"paper", "three options"}
+    fig = wl.impact_figure(committed)
+    assert len(fig.axes) == 2
+
+
+def test_paired_marks_both_particles_of_a_close_pair_and_nothing_else():
+    r = run("hydrostatic", "delta-isph", resolution=8, t_end=0.01)
+    s, dx = r.state, r.scene.dx
+    assert not wl.paired(s, dx).any()
+    f = np.nonzero(s.is_fluid)[0]
+    a, b = f[10], f[11]
+    s.x[b], s.y[b] = s.x[a] + 0.05 * dx, s.y[a]
+    mask = wl.paired(s, dx)
+    assert sorted(f[mask]) == sorted([a, b])
+    assert not wl.paired(s, dx, below=0.04).any()
+    w = np.nonzero(~s.is_fluid)[0][0]                      # a fluid particle on a wall particle
+    s.x[b], s.y[b] = s.x[w], s.y[w]
+    assert not wl.paired(s, dx).any()                      # fluid-fluid pairs only
+    with pytest.raises(ValueError, match="distance > 0"):
+        wl.paired(s, dx, below=0)
