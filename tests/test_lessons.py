@@ -48,3 +48,16 @@ def test_a_lesson_is_stored_executed_with_its_markers_as_tags(name):
         assert c["execution_count"] is not None, f"{name}: a cell stored unexecuted"
         assert not [o for o in c["outputs"] if o["output_type"] == "error"], name
 
+
+DRAWS = ("plt.subplots(", "explore(", "_figure(")
+
+
+@pytest.mark.parametrize("name", LESSONS)
+def test_a_cell_that_draws_stores_its_figure(name):
+    """A stored lesson shows its figures (one executed with MPLBACKEND=Agg stores none, only
+    ``<Figure ...>`` text): every code cell that makes a figure holds an image."""
+    for k, c in enumerate(_cells(name)):
+        src = "".join(c["source"]) if c["cell_type"] == "code" else ""
+        if any(d in src for d in DRAWS):
+            assert any("image/png" in o.get("data", {}) for o in c["outputs"]), \
+                f"{name}, cell {k}: draws a figure but stores no image (re-execute without MPLBACKEND=Agg)"
