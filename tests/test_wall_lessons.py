@@ -92,3 +92,41 @@ def test_paired_marks_both_particles_of_a_close_pair_and_nothing_else():
     assert not wl.paired(s, dx).any()                      # fluid-fluid pairs only
     with pytest.raises(ValueError, match="distance > 0"):
         wl.paired(s, dx, below=0)
+
+
+def test_impact_suctions_merge_the_suites_and_refuse_a_twice_found_configuration(tmp_path):
+    head = ("# comment\nconfig,h_over_dx,status,suction,low_suction\n")
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text(head + "paper,80,completed,-0.005,0\nthree options,80,completed,-0.08,-0.02\n"
+                 "paper,40,completed,-0.5,-0.5\n")
+    b.write_text(head + "no wall contact,80,failed,-0.004,-0.14\n")
+    out = wl.impact_suctions([a, b], 80)
+    assert out == {"paper": (-0.005, 0.0, "completed"), "three options": (-0.08, -0.02, "completed"),
+                   "no wall contact": (-0.004, -0.14, "failed")}
+    with pytest.raises(ValueError, match="found twice"):
+        wl.impact_suctions([a, a], 80)
+    with pytest.raises(ValueError, match="no rows at h_over_dx = 16"):
+        wl.impact_suctions([a, b], 16)
+    committed = wl.impact_suctions([os.path.join(DATA, "wall_impact", "impact.csv")], 80)
+    assert set(committed) == {"paper", "three options"}
+
+
+def test_impact_zone_counts_what_the_probe_averages():
+    from isph_teach.scenes.wall_impact import wall_impact_scene
+    sc = wall_impact_scene(40)                     # dx 7.5 mm: the two probes 6 dx apart
+    _, s = sc.build(wall_layers=3)
+    dry = wl.impact_zone(s, sc)                    # at T ~ 0 the far wall is dry
+    assert dry["n_probe"] == 0 == dry["n_zone"] and math.isnan(dry["zone_std"])
+    _, px, py = sc.probes[0]
+    f = np.nonzero(s.is_fluid)[0][:3]             # three particles put at the probe
+    s.x[f] = px - np.array([0.5, 1.0, 1.5]) * sc.dx
+    s.y[f] = py
+    rgh = sc.rho * sc.g * sc.column_height
+    s.p[f] = np.array([-1.0, 0.0, 2.0]) * rgh
+    z = wl.impact_zone(s, sc)
+    assert z["n_probe"] == 3 and (z["probe_min"], z["probe_max"]) == pytest.approx((-1.0, 2.0))
+    assert z["n_zone"] == 3 and z["zone_std"] == pytest.approx(np.std([-1.0, 0.0, 2.0]))
+    assert wl.impact_zone(s, sc, depth=1.2)["n_zone"] == 2
+    assert wl.impact_zone(s, sc, probe="low")["n_probe"] == 0      # 0.15 H = 6 dx lower
+    with pytest.raises(ValueError, match="probe must be one of"):
+        wl.impact_zone(s, sc, probe="P3")

@@ -18,7 +18,10 @@ Here:
   ``data/spheric2`` (each folder's ``summary.json``);
 * :func:`outcome_table`: rows as aligned text;
 * :func:`impact_records`, :func:`impact_figure`: the committed wall-impact suite
-  (``data/wall_impact``, ``isph-teach bench impact``), the smoothed pressure on the far wall.
+  (``data/wall_impact``, ``isph-teach bench impact``), the smoothed pressure on the far wall;
+  :func:`impact_suctions`: its suction at both probes, per configuration;
+* :func:`impact_zone`: what a wall probe averages at one instant, and how much the pressure
+  next to the wall varies from particle to particle.
 """
 import csv
 import json
@@ -121,6 +124,25 @@ def impact_records(path, h_over_dx):
     return {k: tuple(np.array(c) for c in zip(*v)) for k, v in out.items()}
 
 
+def impact_suctions(paths, h_over_dx):
+    """{config: (suction at 0.2 H, suction at 0.05 H, status)} in rho g H, from one or more
+    ``impact.csv`` of the wall-impact suite (``isph-teach bench impact``, with or without
+    ``--one-option-off``) at one column-height resolution; a configuration found twice is an
+    error."""
+    out = {}
+    for path in paths:
+        with open(path, newline="") as fh:
+            for r in csv.DictReader(row for row in fh if not row.startswith("#")):
+                if int(r["h_over_dx"]) != h_over_dx:
+                    continue
+                if r["config"] in out:
+                    raise ValueError(f"{path}: configuration {r['config']!r} found twice")
+                out[r["config"]] = (float(r["suction"]), float(r["low_suction"]), r["status"])
+    if not out:
+        raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
+    return out
+
+
 def impact_figure(records, window=(2.0, 5.0), bound=-0.05):
     """Two panels (probe at 0.2 H and at 0.05 H): the smoothed wall pressure in rho g H
     against T of each configuration of ``records`` (:func:`impact_records`), with the
@@ -154,3 +176,25 @@ def paired(state, dx, below=0.1):
     mask = np.zeros(pairs.n, np.bool_)
     mask[i[close]] = True
     return mask
+
+
+def impact_zone(state, scene, probe="wall", depth=3.0, height=0.4):
+    """At one instant of a :func:`isph_teach.scenes.wall_impact.wall_impact_scene` run: the
+    fluid particles that probe ``probe`` averages (those within one kernel support, 2h, of
+    its point: ``n_probe``, their pressures ``probe_min``, ``probe_max``), and the *impact
+    zone*, the fluid within ``depth`` dx of the wall face and below ``height`` H: its size
+    ``n_zone``, its pressure range ``zone_min``, ``zone_max`` and standard deviation
+    ``zone_std``; pressures in rho g H."""
+    names = [p[0] for p in scene.probes]
+    if probe not in names:
+        raise ValueError(f"probe must be one of {names}, got {probe!r}")
+    _, px, py = scene.probes[names.index(probe)]
+    s, dx = state, scene.dx
+    p = s.p / (scene.rho * scene.g * scene.column_height)
+    f = s.is_fluid
+    near = f & (np.hypot(s.x - px, s.y - py) < 2.0 * scene.h_factor * dx)
+    zone = f & (px - s.x < depth * dx) & (s.y < height * scene.column_height)
+    span = lambda m: (float(p[m].min()), float(p[m].max())) if m.any() else (math.nan, math.nan)
+    return dict(n_probe=int(near.sum()), probe_min=span(near)[0], probe_max=span(near)[1],
+                n_zone=int(zone.sum()), zone_min=span(zone)[0], zone_max=span(zone)[1],
+                zone_std=float(p[zone].std()) if zone.any() else math.nan)
