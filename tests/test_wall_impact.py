@@ -15,7 +15,7 @@ def test_scene_is_the_set_up_it_states():
     assert sc.column_height == pytest.approx(0.3) and sc.column_width == pytest.approx(0.6)
     assert sc.length == pytest.approx(TANK_LENGTH * 0.3)
     assert sc.dx == pytest.approx(0.03)                    # H/dx = 10
-    (name, x, y), low = sc.probe_locations()[0]
+    (name, x, y), low = sc.probe_locations()[0][:2]
     assert (x, y) == pytest.approx((sc.length, PROBE_HEIGHT * 0.3))
     assert low[1:] == pytest.approx((sc.length, 0.05 * 0.3))
     assert sc.wall_height >= 3.5 * 0.3 and sc.lid          # above the run-up jet
@@ -75,6 +75,7 @@ def test_a_real_run_reaches_the_wall_after_the_ideal_front_would():
     assert (TANK_LENGTH - 2.0) / 2.0 < row["arrival_T"] < 3.0
     assert 0.1 < row["first_peak"] < 5.0      # of the order of rho g H, and positive
     assert 0.1 < row["low_first_peak"] < 5.0
+    assert 0.1 < row["panel_first_peak"] < 5.0 and len(row["panel_series"][1]) == len(row["series"][1])
     assert len(row["series"][0]) == len(row["series"][1]) > 100
     assert 0.5 < row["jet_top_H"] < 4.0      # started at 1 H; below the lid
     assert row["lid_particles"] == 0 and math.isnan(row["lid_T"])   # T = 3: no jet yet
@@ -108,3 +109,30 @@ def test_the_one_option_off_runs_leave_out_each_option_once():
     for c in ONE_OFF:
         assert all(CONFIGS[c][k] == OPTIONS[k] for k in CONFIGS[c])
     assert {p["h_over_dx"] for p in points(quick=True, one_off=True)} == {8}
+
+
+def test_the_panel_is_points_at_most_dx_apart_from_0_1_to_0_3_H():
+    from isph_teach.scenes.wall_impact import PANEL, panel_heights
+    for n in (4, 7.5, 16, 40, 80):
+        y = panel_heights(n)
+        assert y[0] == PANEL[0] and y[-1] == pytest.approx(PANEL[1])
+        assert np.all(np.diff(y) <= 1.0 / n + 1e-12) and len(y) == math.ceil(0.2 * n - 1e-9) + 1
+    assert len(panel_heights(40)) == 9                      # 0.025 H = dx apart
+    sc = wall_impact_scene(40)
+    panel = [p for p in sc.probes if p[0].startswith("panel_")]
+    assert [p[0] for p in panel] == [f"panel_{k:02d}" for k in range(9)]
+    assert all(p[1] == pytest.approx(TANK_LENGTH * 0.3) for p in panel)
+    assert [p[2] for p in panel] == pytest.approx(0.3 * panel_heights(40))
+
+
+def test_the_panel_record_is_the_mean_of_its_points():
+    from types import SimpleNamespace
+    from isph_teach.scenes.wall_impact import probe_record, time_scale
+    sc = wall_impact_scene(8)
+    rgh = sc.rho * sc.g * sc.column_height
+    probes = {"t": [0.0, 0.1], "wall": [9.0, 9.0], "panel_00": [0.0, rgh], "panel_01": [rgh, 2 * rgh],
+              "panel_02": [2 * rgh, 0.0]}
+    T, P = probe_record(SimpleNamespace(probes=probes), sc, "panel")
+    assert np.allclose(T, [0.0, 0.1 * time_scale(sc)]) and np.allclose(P, [1.0, 1.0])
+    with pytest.raises(ValueError, match="no panel probes"):
+        probe_record(SimpleNamespace(probes={"t": [0.0], "wall": [1.0]}), sc, "panel")

@@ -95,14 +95,15 @@ def test_paired_marks_both_particles_of_a_close_pair_and_nothing_else():
 
 
 def test_impact_suctions_merge_the_suites_and_refuse_a_twice_found_configuration(tmp_path):
-    head = ("# comment\nconfig,h_over_dx,status,suction,low_suction\n")
+    head = ("# comment\nconfig,h_over_dx,status,suction,low_suction,panel_suction\n")
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
-    a.write_text(head + "paper,80,completed,-0.005,0\nthree options,80,completed,-0.08,-0.02\n"
-                 "paper,40,completed,-0.5,-0.5\n")
-    b.write_text(head + "no wall contact,80,failed,-0.004,-0.14\n")
+    a.write_text(head + "paper,80,completed,-0.005,0,-0.001\nthree options,80,completed,-0.08,-0.02,-0.03\n"
+                 "paper,40,completed,-0.5,-0.5,-0.5\n")
+    b.write_text(head + "no wall contact,80,failed,-0.004,-0.14,0.0\n")
     out = wl.impact_suctions([a, b], 80)
-    assert out == {"paper": (-0.005, 0.0, "completed"), "three options": (-0.08, -0.02, "completed"),
-                   "no wall contact": (-0.004, -0.14, "failed")}
+    assert out == {"paper": dict(wall=-0.005, low=0.0, panel=-0.001, status="completed"),
+                   "three options": dict(wall=-0.08, low=-0.02, panel=-0.03, status="completed"),
+                   "no wall contact": dict(wall=-0.004, low=-0.14, panel=0.0, status="failed")}
     with pytest.raises(ValueError, match="found twice"):
         wl.impact_suctions([a, a], 80)
     with pytest.raises(ValueError, match="no rows at h_over_dx = 16"):

@@ -14,7 +14,7 @@ at H/dx 40 and 80: which option the impact suction comes from.
 
 For each run, the probe metrics of :func:`isph_teach.scenes.wall_impact.impact_metrics`
 (arrival, suction, first peak, plateau, in rho g H; ``low_*``: the same of the probe at
-0.05 H) and the run's status, volume change and closest fluid pair, and how high the jet
+0.05 H; ``panel_*``: of the wall panel from 0.1 to 0.3 H) and the run's status, volume change and closest fluid pair, and how high the jet
 climbs and whether it reaches the lid at 4 H (:func:`jet_and_lid`, from 60 snapshots a run).
 Writes ``impact.csv`` (one row a run), ``impact_series.csv`` (the smoothed records of both
 probes of each run, every 0.02 of T), ``impact.png`` and ``machine.json``. A run that fails
@@ -43,7 +43,10 @@ COLUMNS = ("config", "h_over_dx", "status", "arrival_T", "suction", "suction_T",
            "min_fluid_distance_dx", "jet_top_H", "lid_particles", "lid_T", "wall_contacts",
            "particles_separated", "steps", "n_fluid", "elapsed_seconds", "error")
 LOW_COLUMNS = ("suction", "first_peak", "first_peak_T", "plateau", "peak_over_plateau")
-COLUMNS = COLUMNS[:10] + tuple(f"low_{k}" for k in LOW_COLUMNS) + COLUMNS[10:]
+COLUMNS = (COLUMNS[:10] + tuple(f"low_{k}" for k in LOW_COLUMNS)
+           + tuple(f"panel_{k}" for k in LOW_COLUMNS) + COLUMNS[10:])
+PROBES = (("wall", "", "y = 0.2 H"), ("low", "low_", "y = 0.05 H"),
+          ("panel", "panel_", "panel 0.1-0.3 H"))
 
 
 def jet_and_lid(snapshots, scene):
@@ -98,7 +101,7 @@ def impact_point(point):
         row["status"] = status if status == "failed" else s.get("status", status)
         row.update(jet_and_lid(result.snapshots, scene))
         k = max(int(round(SERIES_STEP * RATE)), 1)
-        for name, prefix in (("wall", ""), ("low", "low_")):
+        for name, prefix, _ in PROBES:
             T, P = probe_record(result, scene, name)
             m = impact_metrics(T, P)
             row.update({prefix + key: m[key] for key in (LOW_COLUMNS if prefix else m)})
@@ -112,8 +115,8 @@ def impact_point(point):
 def plot(rows, path):
     import matplotlib.pyplot as plt
     configs = list(dict.fromkeys(r["config"] for r in rows))
-    probes = (("series", "y = 0.2 H"), ("low_series", "y = 0.05 H"))
-    fig, axes = plt.subplots(len(probes), len(configs), figsize=(5.2 * len(configs), 6.6),
+    probes = [(prefix + "series", where) for _, prefix, where in PROBES]
+    fig, axes = plt.subplots(len(probes), len(configs), figsize=(5.2 * len(configs), 9.9),
                              sharex=True, sharey=True, squeeze=False)
     for (key, where), line in zip(probes, axes):
         for ax, config in zip(line, configs):
@@ -151,14 +154,16 @@ def main(args):
                  worker=impact_point)
     lines = header("wall-impact suite", machine, args.argv,
                    f"workers {args.workers}, one thread each; T = t sqrt(g/H), pressures in "
-                   f"rho g H; probes on the far wall at y = 0.2 H and (low_*) 0.05 H")
+                   f"rho g H; probes on the far wall at y = 0.2 H, (low_*) 0.05 H and "
+                   f"(panel_*) the mean over 0.1-0.3 H")
     path = write_csv(os.path.join(args.out, "impact.csv"), COLUMNS, rows, lines)
     series = [dict(config=r["config"], h_over_dx=r["h_over_dx"], T=t, P_smoothed=p,
-                   low_P_smoothed=q)
+                   low_P_smoothed=q, panel_P_smoothed=w)
               for r in rows if "series" in r
-              for t, p, q in zip(*r["series"], r["low_series"][1])]
+              for t, p, q, w in zip(*r["series"], r["low_series"][1], r["panel_series"][1])]
     write_csv(os.path.join(args.out, "impact_series.csv"),
-              ("config", "h_over_dx", "T", "P_smoothed", "low_P_smoothed"), series, lines)
+              ("config", "h_over_dx", "T", "P_smoothed", "low_P_smoothed", "panel_P_smoothed"),
+              series, lines)
     plot(rows, os.path.join(args.out, "impact.png"))
     write_machine(args.out, machine)
     print(f"wrote {path}, impact_series.csv and impact.png")

@@ -8,7 +8,16 @@ on the far wall at ``y = 0.2 H`` (:class:`isph_teach.scenes.dambreak.DamBreakSce
 point) records the impact; a second one, ``low``, at ``y = 0.05 H``, sits within the depth
 of the arriving surge (in Ritter's solution the surge is about 0.05 H deep at the wall's
 position at T = 2.6: :math:`h/H = (2 - X/T)^2/9` with X = 3.366 the distance from the
-column's face, in H). The tank is ``4 H`` high with a lid: the bulk of the jet stays below
+column's face, in H). A point probe averages the few particles within one kernel support
+(2.6 dx) of its point, and at impact their pressures differ by several rho g H from one
+particle to the next; the *panel* (:func:`probe_record` with ``name="panel"``) is a sensor of
+finite size instead, the mean over the wall from 0.1 H to 0.3 H:
+
+.. math::  P_{panel}(t) = \frac1n \sum_{k=0}^{n-1} P(y_k), \qquad
+           y_k = 0.1 H + \frac{k}{n-1}\,0.2 H, \qquad n = \lceil 0.2\,H/\Delta x\rceil + 1,
+
+with P(y) the point probe at the wall's face at height y (probes ``panel_00`` ...), so that the
+points are at most dx apart (a dry point reads 0). The tank is ``4 H`` high with a lid: the bulk of the jet stays below
 it, and at fine resolution the jet's tip, a few particles, reaches it after T of about 4
 (:mod:`isph_teach.bench.impact` reports when and how many); at the dam-break scene's
 default wall height, 1.5 H, the jet itself would hit the lid, from T of about 3.
@@ -36,6 +45,7 @@ RATE = 1000.0            # samples per unit T of the uniform grid the average ru
 PEAK_WINDOW = 1.0        # the first peak: the largest smoothed value within this T of arrival
 SUCTION_WINDOW = (-0.2, 1.5)   # the suction: the lowest smoothed value in arrival + this
 PLATEAU = (4.0, 5.0)     # T window of the plateau (after the impact, before the jet falls back)
+PANEL = (0.1, 0.3)       # in H: the wall panel around the 0.2 H probe
 
 
 def wall_impact_scene(h_over_dx, height=0.3, **params):
@@ -48,15 +58,24 @@ def wall_impact_scene(h_over_dx, height=0.3, **params):
     if not height > 0:
         raise ValueError(f"height must be a positive length in m, got {height!r}")
     H = float(height)
+    panel = [[f"panel_{k:02d}", TANK_LENGTH * H, y * H] for k, y in enumerate(panel_heights(h_over_dx))]
     geometry = dict(column_width=2.0 * H, aspect=0.5, tank_length=TANK_LENGTH * H,
                     tank_height=TANK_HEIGHT * H,
                     probes=[["wall", TANK_LENGTH * H, PROBE_HEIGHT * H],
-                            ["low", TANK_LENGTH * H, LOW_PROBE_HEIGHT * H]])
+                            ["low", TANK_LENGTH * H, LOW_PROBE_HEIGHT * H]] + panel)
     clash = sorted(set(geometry) & set(params))
     if clash:
         raise ValueError(f"{', '.join(clash)} are fixed by the wall-impact set-up; "
                          f"choose height= instead")
     return DamBreakScene(2 * h_over_dx, **geometry, **params)
+
+
+def panel_heights(h_over_dx):
+    """The heights y_k / H of the panel's points: n = ceil(0.2 H/dx) + 1 from 0.1 to 0.3,
+    at most dx apart."""
+    lo, hi = PANEL
+    n = int(math.ceil((hi - lo) * h_over_dx - 1e-9)) + 1
+    return np.linspace(lo, hi, n)
 
 
 def moving_average(T, P, width=SMOOTHING, rate=RATE):
@@ -127,8 +146,15 @@ def time_scale(scene):
 
 
 def probe_record(result, scene, name="wall"):
-    """(T, P) of probe ``name`` ('wall' at 0.2 H, 'low' at 0.05 H) of a run of
-    :func:`wall_impact_scene`, in T and rho g H."""
+    """(T, P) of probe ``name`` ('wall' at 0.2 H, 'low' at 0.05 H, or 'panel', the mean of
+    the ``panel_*`` points from 0.1 to 0.3 H) of a run of :func:`wall_impact_scene`, in T and
+    rho g H."""
     T = np.asarray(result.probes["t"], float) * time_scale(scene)
-    P = np.asarray(result.probes[name], float) / (scene.rho * scene.g * scene.column_height)
-    return T, P
+    if name == "panel":
+        points = [k for k in result.probes if k.startswith("panel_")]
+        if not points:
+            raise ValueError("this run has no panel probes (panel_00 ...): not a wall_impact_scene run")
+        raw = np.mean([np.asarray(result.probes[k], float) for k in points], axis=0)
+    else:
+        raw = np.asarray(result.probes[name], float)
+    return T, raw / (scene.rho * scene.g * scene.column_height)

@@ -125,10 +125,10 @@ def impact_records(path, h_over_dx):
 
 
 def impact_suctions(paths, h_over_dx):
-    """{config: (suction at 0.2 H, suction at 0.05 H, status)} in rho g H, from one or more
-    ``impact.csv`` of the wall-impact suite (``isph-teach bench impact``, with or without
-    ``--one-option-off``) at one column-height resolution; a configuration found twice is an
-    error."""
+    """{config: {"wall": suction at 0.2 H, "low": at 0.05 H, "panel": of the panel 0.1-0.3 H,
+    "status": ...}} in rho g H, from one or more ``impact.csv`` of the wall-impact suite
+    (``isph-teach bench impact``, with or without ``--one-option-off``) at one column-height
+    resolution; a configuration found twice is an error."""
     out = {}
     for path in paths:
         with open(path, newline="") as fh:
@@ -137,7 +137,8 @@ def impact_suctions(paths, h_over_dx):
                     continue
                 if r["config"] in out:
                     raise ValueError(f"{path}: configuration {r['config']!r} found twice")
-                out[r["config"]] = (float(r["suction"]), float(r["low_suction"]), r["status"])
+                out[r["config"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
+                                        panel=float(r["panel_suction"]), status=r["status"])
     if not out:
         raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
     return out
