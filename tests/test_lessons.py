@@ -60,4 +60,5 @@ def test_a_cell_that_draws_stores_its_figure(name):
         src = "".join(c["source"]) if c["cell_type"] == "code" else ""
         if any(d in src for d in DRAWS):
             assert any("image/png" in o.get("data", {}) for o in c["outputs"]), \
-                f"{name}, cell {k}: draws a figure but stores no image (re-execute without MPLBACKEND=Agg)"
+                f"{name}, cell {k}: draws a figure but stores no image " \
+                "(re-execute without MPLBACKEND=Agg)"

@@ -75,7 +75,8 @@ def test_a_real_run_reaches_the_wall_after_the_ideal_front_would():
     assert (TANK_LENGTH - 2.0) / 2.0 < row["arrival_T"] < 3.0
     assert 0.1 < row["first_peak"] < 5.0      # of the order of rho g H, and positive
     assert 0.1 < row["low_first_peak"] < 5.0
-    assert 0.1 < row["panel_first_peak"] < 5.0 and len(row["panel_series"][1]) == len(row["series"][1])
+    assert 0.1 < row["panel_first_peak"] < 5.0
+    assert len(row["panel_series"][1]) == len(row["series"][1])
     assert len(row["series"][0]) == len(row["series"][1]) > 100
     assert 0.5 < row["jet_top_H"] < 4.0      # started at 1 H; below the lid
     assert row["lid_particles"] == 0 and math.isnan(row["lid_T"])   # T = 3: no jet yet
@@ -130,7 +131,8 @@ def test_the_panel_record_is_the_mean_of_its_points():
     from isph_teach.scenes.wall_impact import probe_record, time_scale
     sc = wall_impact_scene(8)
     rgh = sc.rho * sc.g * sc.column_height
-    probes = {"t": [0.0, 0.1], "wall": [9.0, 9.0], "panel_00": [0.0, rgh], "panel_01": [rgh, 2 * rgh],
+    probes = {"t": [0.0, 0.1], "wall": [9.0, 9.0], "panel_00": [0.0, rgh],
+              "panel_01": [rgh, 2 * rgh],
               "panel_02": [2 * rgh, 0.0]}
     T, P = probe_record(SimpleNamespace(probes=probes), sc, "panel")
     assert np.allclose(T, [0.0, 0.1 * time_scale(sc)]) and np.allclose(P, [1.0, 1.0])

@@ -14,6 +14,11 @@ matplotlib.use("Agg")
 DATA = os.path.join(os.path.dirname(__file__), "..", "data")
 
 
+def test_the_lesson_runs_the_options_of_the_wall_impact_suite():
+    from isph_teach.bench import impact
+    assert wl.OPTIONS == impact.OPTIONS == impact.CONFIGS["three options"]
+
+
 def test_kernel_push_is_largest_at_half_h_and_linear_at_zero():
     r = np.linspace(0.0, 2.6, 2601)
     push = wl.kernel_push(r)
@@ -61,20 +66,21 @@ def test_committed_outcomes_are_the_committed_summaries():
 
 def test_impact_records_select_one_resolution(tmp_path):
     path = tmp_path / "series.csv"
-    path.write_text("# a comment line\nconfig,h_over_dx,T,P_smoothed,low_P_smoothed\n"
-                    "paper,16,2.0,0.0,0.1\npaper,16,2.1,0.5,0.2\npaper,40,2.0,9,9\n"
-                    "three options,16,2.0,-0.1,0.3\n")
+    path.write_text("# a comment line\n"
+                    "config,h_over_dx,T,P_smoothed,low_P_smoothed,panel_P_smoothed\n"
+                    "paper,16,2.0,0.0,0.1,0.3\npaper,16,2.1,0.5,0.2,0.4\npaper,40,2.0,9,9,9\n"
+                    "three options,16,2.0,-0.1,0.3,0.0\n")
     rec = wl.impact_records(path, 16)
     assert list(rec) == ["paper", "three options"]
-    T, P, low = rec["paper"]
+    T, P, low, panel = rec["paper"]
     assert np.array_equal(T, [2.0, 2.1]) and np.array_equal(P, [0.0, 0.5])
-    assert np.array_equal(low, [0.1, 0.2])
+    assert np.array_equal(low, [0.1, 0.2]) and np.array_equal(panel, [0.3, 0.4])
     with pytest.raises(ValueError, match="no series at h_over_dx = 80"):
         wl.impact_records(path, 80)
     committed = wl.impact_records(os.path.join(DATA, "wall_impact", "impact_series.csv"), 80)
     assert set(committed) == {"paper", "three options"}
     fig = wl.impact_figure(committed)
-    assert len(fig.axes) == 2
+    assert len(fig.axes) == 3
 
 
 def test_paired_marks_both_particles_of_a_close_pair_and_nothing_else():
@@ -97,7 +103,8 @@ def test_paired_marks_both_particles_of_a_close_pair_and_nothing_else():
 def test_impact_suctions_merge_the_suites_and_refuse_a_twice_found_configuration(tmp_path):
     head = ("# comment\nconfig,h_over_dx,status,suction,low_suction,panel_suction\n")
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
-    a.write_text(head + "paper,80,completed,-0.005,0,-0.001\nthree options,80,completed,-0.08,-0.02,-0.03\n"
+    a.write_text(head + "paper,80,completed,-0.005,0,-0.001\n"
+                 "three options,80,completed,-0.08,-0.02,-0.03\n"
                  "paper,40,completed,-0.5,-0.5,-0.5\n")
     b.write_text(head + "no wall contact,80,failed,-0.004,-0.14,0.0\n")
     out = wl.impact_suctions([a, b], 80)

@@ -14,11 +14,12 @@ at H/dx 40 and 80: which option the impact suction comes from.
 
 For each run, the probe metrics of :func:`isph_teach.scenes.wall_impact.impact_metrics`
 (arrival, suction, first peak, plateau, in rho g H; ``low_*``: the same of the probe at
-0.05 H; ``panel_*``: of the wall panel from 0.1 to 0.3 H) and the run's status, volume change and closest fluid pair, and how high the jet
-climbs and whether it reaches the lid at 4 H (:func:`jet_and_lid`, from 60 snapshots a run).
-Writes ``impact.csv`` (one row a run), ``impact_series.csv`` (the smoothed records of both
-probes of each run, every 0.02 of T), ``impact.png`` and ``machine.json``. A run that fails
-keeps the metrics of the record it made.
+0.05 H; ``panel_*``: of the wall panel from 0.1 to 0.3 H) and the run's status, volume
+change and closest fluid pair, and how high the jet climbs and whether it reaches the lid at
+4 H (:func:`jet_and_lid`, from 60 snapshots a run). Writes ``impact.csv`` (one row a run),
+``impact_series.csv`` (the smoothed records of the three probes of each run, every 0.02 of
+T), ``impact.png`` and ``machine.json``. A run that fails keeps the metrics of the record it
+made.
 """
 import math
 import os

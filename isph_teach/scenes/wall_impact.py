@@ -17,10 +17,11 @@ finite size instead, the mean over the wall from 0.1 H to 0.3 H:
            y_k = 0.1 H + \frac{k}{n-1}\,0.2 H, \qquad n = \lceil 0.2\,H/\Delta x\rceil + 1,
 
 with P(y) the point probe at the wall's face at height y (probes ``panel_00`` ...), so that the
-points are at most dx apart (a dry point reads 0). The tank is ``4 H`` high with a lid: the bulk of the jet stays below
-it, and at fine resolution the jet's tip, a few particles, reaches it after T of about 4
-(:mod:`isph_teach.bench.impact` reports when and how many); at the dam-break scene's
-default wall height, 1.5 H, the jet itself would hit the lid, from T of about 3.
+points are at most dx apart (a dry point reads 0). The tank is ``4 H`` high with a lid: the
+bulk of the jet stays below it, and at fine resolution the jet's tip, a few particles,
+reaches it after T of about 4 (:mod:`isph_teach.bench.impact` reports when and how many); at
+the dam-break scene's default wall height, 1.5 H, the jet itself would hit the lid, from T of
+about 3.
 
 Results are in the dam break's natural units: time :math:`T = t\sqrt{g/H}` and pressure
 :math:`P = p/(\rho g H)`. A real wall sees a positive pressure that rises at impact; the
@@ -58,7 +59,8 @@ def wall_impact_scene(h_over_dx, height=0.3, **params):
     if not height > 0:
         raise ValueError(f"height must be a positive length in m, got {height!r}")
     H = float(height)
-    panel = [[f"panel_{k:02d}", TANK_LENGTH * H, y * H] for k, y in enumerate(panel_heights(h_over_dx))]
+    panel = [[f"panel_{k:02d}", TANK_LENGTH * H, y * H]
+             for k, y in enumerate(panel_heights(h_over_dx))]
     geometry = dict(column_width=2.0 * H, aspect=0.5, tank_length=TANK_LENGTH * H,
                     tank_height=TANK_HEIGHT * H,
                     probes=[["wall", TANK_LENGTH * H, PROBE_HEIGHT * H],
@@ -153,7 +155,8 @@ def probe_record(result, scene, name="wall"):
     if name == "panel":
         points = [k for k in result.probes if k.startswith("panel_")]
         if not points:
-            raise ValueError("this run has no panel probes (panel_00 ...): not a wall_impact_scene run")
+            raise ValueError("this run has no panel probes (panel_00 ...): "
+                             "not a wall_impact_scene run")
         raw = np.mean([np.asarray(result.probes[k], float) for k in points], axis=0)
     else:
         raw = np.asarray(result.probes[name], float)

@@ -19,7 +19,7 @@ Here:
 * :func:`outcome_table`: rows as aligned text;
 * :func:`impact_records`, :func:`impact_figure`: the committed wall-impact suite
   (``data/wall_impact``, ``isph-teach bench impact``), the smoothed pressure on the far wall;
-  :func:`impact_suctions`: its suction at both probes, per configuration;
+  :func:`impact_suctions`: its suction at each probe, per configuration;
 * :func:`impact_zone`: what a wall probe averages at one instant, and how much the pressure
   next to the wall varies from particle to particle.
 """
@@ -30,7 +30,7 @@ import os
 
 import numpy as np
 
-OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
+OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)   # = bench.impact's
 
 # committed SPHERIC Test 2 runs at H/dx 64 (folders of data/spheric2), in the lesson's order
 COMMITTED_64 = (
@@ -110,15 +110,17 @@ def outcome_table(rows):
 
 
 def impact_records(path, h_over_dx):
-    """{config: (T, smoothed pressure at 0.2 H, at 0.05 H)} of the committed wall-impact
-    series (``data/wall_impact/impact_series.csv``) at one column-height resolution."""
+    """{config: (T, smoothed pressure at 0.2 H, at 0.05 H, of the panel 0.1-0.3 H)} of the
+    committed wall-impact series (``data/wall_impact/impact_series.csv``) at one column-height
+    resolution."""
     out = {}
     with open(path, newline="") as fh:
         for r in csv.DictReader(row for row in fh if not row.startswith("#")):
             if int(r["h_over_dx"]) != h_over_dx:
                 continue
             out.setdefault(r["config"], []).append(
-                (float(r["T"]), float(r["P_smoothed"]), float(r["low_P_smoothed"])))
+                (float(r["T"]), float(r["P_smoothed"]), float(r["low_P_smoothed"]),
+                 float(r["panel_P_smoothed"])))
     if not out:
         raise ValueError(f"{path}: no series at h_over_dx = {h_over_dx}")
     return {k: tuple(np.array(c) for c in zip(*v)) for k, v in out.items()}
@@ -145,12 +147,13 @@ def impact_suctions(paths, h_over_dx):
 
 
 def impact_figure(records, window=(2.0, 5.0), bound=-0.05):
-    """Two panels (probe at 0.2 H and at 0.05 H): the smoothed wall pressure in rho g H
-    against T of each configuration of ``records`` (:func:`impact_records`), with the
-    suction bound as a dashed line."""
+    """Three panels (probe at 0.2 H, at 0.05 H, the panel sensor 0.1-0.3 H): the smoothed
+    wall pressure in rho g H against T of each configuration of ``records``
+    (:func:`impact_records`), with the suction bound as a dashed line."""
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), sharex=True, layout="constrained")
-    for ax, k, where in ((axes[0], 1, "y = 0.2 H"), (axes[1], 2, "y = 0.05 H")):
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharex=True, layout="constrained")
+    kinds = ("point probe, y = 0.2 H", "point probe, y = 0.05 H", "panel, 0.1 H to 0.3 H")
+    for ax, k, where in zip(axes, (1, 2, 3), kinds):
         for config, rec in records.items():
             keep = (rec[0] >= window[0]) & (rec[0] <= window[1])
             ax.plot(rec[0][keep], rec[k][keep], lw=1.0, label=config)
