@@ -1,4 +1,5 @@
-"""The δ slider of lesson 04 in a real JupyterLab, in headless Chromium.
+"""The δ slider of lesson 04, and the set-up menu of lesson 10, in a real JupyterLab, in
+headless Chromium.
 
 The server is started by ``make lab`` itself (with a free port, a random token and a
 throw-away settings folder that also turns autosave off, so the lesson on disk is never
@@ -25,6 +26,11 @@ pytestmark = pytest.mark.browser
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOK = "04_delta_term.ipynb"
+WALLS = "10_walls_and_pairs.ipynb"     # its menu redraws a SPHERIC Test 2 run
+# the new run is the options' run: completed, and its wall contact acted (paper's scheme: 0)
+WALLS_LINE = re.compile(r"three options, completed at t = \S+ s: closest pair \S+ dx, .*"
+                        r"mirror corrections 0, wall contacts [1-9]\d*")
+WALLS_REDRAW_LIMIT_S = 30.0            # a 1 s SPHERIC Test 2 run at H/dx 16: 3 s here
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
@@ -112,17 +118,18 @@ def lab(tmp_path_factory, sync_playwright):
     """``make lab`` on a free port with a random token; yields (base URL, token, state
     folder). Stops the server and its kernel afterwards, whatever happened."""
     import secrets
-    if not (REPO / "notebooks" / NOTEBOOK).exists():
-        pytest.fail(f"notebooks/{NOTEBOOK} is missing")
+    for name in (NOTEBOOK, WALLS):
+        if not (REPO / "notebooks" / name).exists():
+            pytest.fail(f"notebooks/{name} is missing")
     state = tmp_path_factory.mktemp("lab-state")
     docmanager = state / "settings" / "@jupyterlab" / "docmanager-extension"
     docmanager.mkdir(parents=True)
     (docmanager / "plugin.jupyterlab-settings").write_text('{"autosave": false}\n')
     log = state / "lab.log"
-    # opening the lesson makes JupyterLab write a checkpoint copy (git ignores it): ours goes
-    checkpoint = (REPO / "notebooks" / ".ipynb_checkpoints"
-                  / NOTEBOOK.replace(".ipynb", "-checkpoint.ipynb"))
-    had_checkpoint = checkpoint.exists()
+    # opening a lesson makes JupyterLab write a checkpoint copy (git ignores it): ours go
+    checkpoints = [REPO / "notebooks" / ".ipynb_checkpoints"
+                   / n.replace(".ipynb", "-checkpoint.ipynb") for n in (NOTEBOOK, WALLS)]
+    had = [c.exists() for c in checkpoints]
     for attempt in range(3):             # a free port may be taken before the server binds
         port, token = _free_port(), secrets.token_hex(16)
         base = f"http://127.0.0.1:{port}"
@@ -150,10 +157,12 @@ def lab(tmp_path_factory, sync_playwright):
             return
         finally:
             _stop(proc, base, token)
-            if not had_checkpoint and checkpoint.exists():
-                checkpoint.unlink()
-                if not any(checkpoint.parent.iterdir()):
-                    checkpoint.parent.rmdir()
+            for checkpoint, existed in zip(checkpoints, had):
+                if not existed and checkpoint.exists():
+                    checkpoint.unlink()
+            folder = checkpoints[0].parent
+            if folder.exists() and not any(folder.iterdir()):
+                folder.rmdir()
 
 
 def _notebook_state(page):
@@ -283,3 +292,78 @@ def _still_idle(page):
     page.wait_for_timeout(500)
     st = _notebook_state(page)
     return st["counted"] == st["cells"] and st["status"] == "idle"
+
+
+def test_walls_lesson_menu_redraws_the_spheric2_run(lab, sync_playwright, capsys):
+    """Lesson 10 top to bottom, then its set-up menu from the default to "three options": a new
+    figure and the outcome line of the new run, without an error anywhere."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+    base, token, state = lab
+    console, page_errors = [], []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        try:
+            page.on("console", lambda m: console.append((m.type, m.text)))
+            page.on("pageerror", lambda e: page_errors.append(str(e)))
+            page.goto(f"{base}/lab/tree/{WALLS}?reset&token={token}")
+            page.wait_for_function("() => window.jupyterapp && window.jupyterapp.shell",
+                                   timeout=60_000)
+            _wait(page, lambda s: s["path"] == WALLS and s["status"] == "idle", 120,
+                  "the notebook and an idle kernel")
+            t0 = time.perf_counter()
+            for command in ("notebook:clear-all-cell-outputs", "notebook:run-all-cells"):
+                page.evaluate("c => window.jupyterapp.commands.execute(c)", command)
+            st = _wait(page, lambda s: s["counted"] == s["cells"] and s["status"] == "idle"
+                       and _still_idle(page), RUN_ALL_TIMEOUT_S, "every code cell to run")
+            t_run = time.perf_counter() - t0
+            assert not st["errors"], f"cells raised: {st['errors']}"
+            menu = page.locator(".widget-dropdown select").last
+            box = page.locator(".widget-vbox").filter(has=menu).last
+            output = box.locator(".widget-output").first
+            image = output.locator("img").first
+            try:
+                box.scroll_into_view_if_needed(timeout=30_000)
+                image.wait_for(state="visible", timeout=30_000)
+            except PlaywrightTimeout:
+                raise AssertionError("no set-up menu above a figure (is ISPH_TEACH_STATIC set, "
+                                     "or MPLBACKEND=Agg reaching the kernel?)") from None
+            src_before, text_before = image.get_attribute("src"), output.text_content()
+            assert "three options" not in text_before, text_before
+            t1 = time.perf_counter()
+            menu.select_option("three options")
+            try:
+                page.wait_for_function(
+                    """([out, old]) => { const i = out.querySelector('img');
+                                         return (i && i.getAttribute('src') !== old)
+                                                || out.textContent.includes('Traceback'); }""",
+                    arg=[output.element_handle(), src_before], timeout=120_000, polling=50)
+                page.wait_for_function(
+                    "([out, old]) => out.textContent !== old"
+                    " && /three options/.test(out.textContent)",
+                    arg=[output.element_handle(), text_before], timeout=30_000)
+            except PlaywrightTimeout:
+                raise AssertionError(f"no redraw after choosing three options; the output reads:"
+                                     f"\n{output.text_content()}") from None
+            latency = time.perf_counter() - t1
+            text_after = output.text_content()
+            assert "Traceback" not in text_after, text_after[-1500:]
+            assert WALLS_LINE.search(text_after), text_after
+            tracebacks = page.locator(".jp-OutputArea-output").filter(
+                has_text="Traceback (most recent call last)").count()
+        except BaseException:
+            page.screenshot(path=str(state / "failure-walls.png"), full_page=True)
+            print(f"screenshot: {state / 'failure-walls.png'}, server log: {state / 'lab.log'}")
+            raise
+        finally:
+            browser.close()
+    errors = [t for kind, t in console if kind == "error"
+              and not any(re.search(p, t) for p, _ in IGNORED_CONSOLE)]
+    with capsys.disabled():
+        print(f"\n[browser] {WALLS}: run-all {t_run:.1f} s, menu redraw {latency:.2f} s; "
+              f"{WALLS_LINE.search(text_after).group(0)}")
+    assert not page_errors, page_errors
+    assert not errors, errors
+    assert tracebacks == 0, f"{tracebacks} output(s) show a traceback"
+    assert latency < WALLS_REDRAW_LIMIT_S, \
+        f"redraw took {latency:.2f} s (limit {WALLS_REDRAW_LIMIT_S} s)"
