@@ -42,6 +42,10 @@ RUN_ALL_TIMEOUT_S = 600        # the whole lesson, numba's cache possibly cold
 # Console errors to ignore, each as (pattern, reason): none so far, every error fails the test
 # (a clean run logs only two console.debug lines: the workspace and the kernel's WebSocket).
 IGNORED_CONSOLE = []
+# true once the output area shows an image other than ``old``, or a traceback in its place
+NEW_FIGURE = """([out, old]) => { const i = out.querySelector('img');
+                                 return (i && i.src && i.getAttribute('src') !== old)
+                                        || out.textContent.includes('Traceback'); }"""
 
 
 def _install_hint():
@@ -202,17 +206,8 @@ def test_delta_slider_redraws_the_figure_and_the_noise_line(lab, sync_playwright
         try:
             page.on("console", lambda m: console.append((m.type, m.text)))
             page.on("pageerror", lambda e: page_errors.append(str(e)))
-            page.goto(f"{base}/lab/tree/{NOTEBOOK}?reset&token={token}")
-            page.wait_for_function("() => window.jupyterapp && window.jupyterapp.shell",
-                                   timeout=60_000)
-            _wait(page, lambda s: s["path"] == NOTEBOOK and s["status"] == "idle", 120,
-                  "the notebook and an idle kernel")
-            for command in ("notebook:clear-all-cell-outputs", "notebook:run-all-cells"):
-                page.evaluate("c => window.jupyterapp.commands.execute(c)", command)
-            st = _wait(page, lambda s: s["counted"] == s["cells"] and s["status"] == "idle"
-                       and _still_idle(page), RUN_ALL_TIMEOUT_S, "every code cell to run")
+            _run_all(page, base, token, NOTEBOOK)
             t_run = time.perf_counter() - t_start
-            assert not st["errors"], f"cells raised: {st['errors']}"
 
             delta_label = page.locator(".widget-label", has_text=re.compile(r"^\s*delta\s*$"))
             box = page.locator(".widget-vbox").filter(has=delta_label).filter(
@@ -237,11 +232,8 @@ def test_delta_slider_redraws_the_figure_and_the_noise_line(lab, sync_playwright
             t0 = time.perf_counter()
             readout.press("Enter")
             try:                              # a new figure, or a traceback in its place
-                page.wait_for_function(
-                    """([out, old]) => { const i = out.querySelector('img');
-                                         return (i && i.src && i.getAttribute('src') !== old)
-                                                || out.textContent.includes('Traceback'); }""",
-                    arg=[output.element_handle(), src_before], timeout=60_000, polling=50)
+                page.wait_for_function(NEW_FIGURE, arg=[output.element_handle(), src_before],
+                                       timeout=60_000, polling=50)
             except PlaywrightTimeout:
                 raise AssertionError(f"no new figure 60 s after delta {value_before} -> "
                                      f"{new_value}; the output reads:\n"
@@ -259,8 +251,7 @@ def test_delta_slider_redraws_the_figure_and_the_noise_line(lab, sync_playwright
             assert image.get_attribute("src") != src_before
             assert NOISE_LINE.search(text_after) and text_after != text_before, \
                 (text_before, text_after)
-            tracebacks = page.locator(".jp-OutputArea-output").filter(
-                has_text="Traceback (most recent call last)").count()
+            tracebacks = _tracebacks(page)
             broken = page.get_by_text("Error displaying widget").count()
         except BaseException:
             page.screenshot(path=str(state / "failure.png"), full_page=True)
@@ -269,8 +260,7 @@ def test_delta_slider_redraws_the_figure_and_the_noise_line(lab, sync_playwright
         finally:
             browser.close()
     wall = time.perf_counter() - t_start
-    errors = [t for kind, t in console if kind == "error"
-              and not any(re.search(p, t) for p, _ in IGNORED_CONSOLE)]
+    errors = _console_errors(console)
     with capsys.disabled():
         print(f"\n[browser] run-all {t_run:.1f} s, redraw latency {latency:.2f} s "
               f"(delta {value_before} -> {new_value}), test {wall:.1f} s; "
@@ -285,6 +275,31 @@ def test_delta_slider_redraws_the_figure_and_the_noise_line(lab, sync_playwright
     assert tracebacks == 0, f"{tracebacks} output(s) show a traceback"
     assert broken == 0, "a widget could not be displayed"
     assert latency < REDRAW_LIMIT_S, f"redraw took {latency:.2f} s (limit {REDRAW_LIMIT_S} s)"
+
+
+def _run_all(page, base, token, name):
+    """Open lesson ``name``, wait for its kernel, clear and run every cell; no cell may raise."""
+    page.goto(f"{base}/lab/tree/{name}?reset&token={token}")
+    page.wait_for_function("() => window.jupyterapp && window.jupyterapp.shell", timeout=60_000)
+    _wait(page, lambda s: s["path"] == name and s["status"] == "idle", 120,
+          "the notebook and an idle kernel")
+    for command in ("notebook:clear-all-cell-outputs", "notebook:run-all-cells"):
+        page.evaluate("c => window.jupyterapp.commands.execute(c)", command)
+    st = _wait(page, lambda s: s["counted"] == s["cells"] and s["status"] == "idle"
+               and _still_idle(page), RUN_ALL_TIMEOUT_S, "every code cell to run")
+    assert not st["errors"], f"cells raised: {st['errors']}"
+
+
+def _tracebacks(page):
+    """Outputs of the page that show a Python traceback."""
+    return page.locator(".jp-OutputArea-output").filter(
+        has_text="Traceback (most recent call last)").count()
+
+
+def _console_errors(console):
+    """The console errors of (kind, text) messages, less those in IGNORED_CONSOLE."""
+    return [t for kind, t in console if kind == "error"
+            and not any(re.search(p, t) for p, _ in IGNORED_CONSOLE)]
 
 
 def _still_idle(page):
@@ -306,18 +321,9 @@ def test_walls_lesson_menu_redraws_the_spheric2_run(lab, sync_playwright, capsys
         try:
             page.on("console", lambda m: console.append((m.type, m.text)))
             page.on("pageerror", lambda e: page_errors.append(str(e)))
-            page.goto(f"{base}/lab/tree/{WALLS}?reset&token={token}")
-            page.wait_for_function("() => window.jupyterapp && window.jupyterapp.shell",
-                                   timeout=60_000)
-            _wait(page, lambda s: s["path"] == WALLS and s["status"] == "idle", 120,
-                  "the notebook and an idle kernel")
             t0 = time.perf_counter()
-            for command in ("notebook:clear-all-cell-outputs", "notebook:run-all-cells"):
-                page.evaluate("c => window.jupyterapp.commands.execute(c)", command)
-            st = _wait(page, lambda s: s["counted"] == s["cells"] and s["status"] == "idle"
-                       and _still_idle(page), RUN_ALL_TIMEOUT_S, "every code cell to run")
+            _run_all(page, base, token, WALLS)
             t_run = time.perf_counter() - t0
-            assert not st["errors"], f"cells raised: {st['errors']}"
             menu = page.locator(".widget-dropdown select").last
             box = page.locator(".widget-vbox").filter(has=menu).last
             output = box.locator(".widget-output").first
@@ -333,11 +339,8 @@ def test_walls_lesson_menu_redraws_the_spheric2_run(lab, sync_playwright, capsys
             t1 = time.perf_counter()
             menu.select_option("three options")
             try:
-                page.wait_for_function(
-                    """([out, old]) => { const i = out.querySelector('img');
-                                         return (i && i.getAttribute('src') !== old)
-                                                || out.textContent.includes('Traceback'); }""",
-                    arg=[output.element_handle(), src_before], timeout=120_000, polling=50)
+                page.wait_for_function(NEW_FIGURE, arg=[output.element_handle(), src_before],
+                                       timeout=120_000, polling=50)
                 page.wait_for_function(
                     "([out, old]) => out.textContent !== old"
                     " && /three options/.test(out.textContent)",
@@ -349,16 +352,14 @@ def test_walls_lesson_menu_redraws_the_spheric2_run(lab, sync_playwright, capsys
             text_after = output.text_content()
             assert "Traceback" not in text_after, text_after[-1500:]
             assert WALLS_LINE.search(text_after), text_after
-            tracebacks = page.locator(".jp-OutputArea-output").filter(
-                has_text="Traceback (most recent call last)").count()
+            tracebacks = _tracebacks(page)
         except BaseException:
             page.screenshot(path=str(state / "failure-walls.png"), full_page=True)
             print(f"screenshot: {state / 'failure-walls.png'}, server log: {state / 'lab.log'}")
             raise
         finally:
             browser.close()
-    errors = [t for kind, t in console if kind == "error"
-              and not any(re.search(p, t) for p, _ in IGNORED_CONSOLE)]
+    errors = _console_errors(console)
     with capsys.disabled():
         print(f"\n[browser] {WALLS}: run-all {t_run:.1f} s, menu redraw {latency:.2f} s; "
               f"{WALLS_LINE.search(text_after).group(0)}")

@@ -34,7 +34,7 @@ CONFIGS = {
     **{f"no {k.replace('_', ' ')}": {o: v for o, v in OPTIONS.items() if o != k} for k in OPTIONS},
 }
 MAIN = ("paper", "three options")
-ONE_OFF = tuple(f"no {k.replace('_', ' ')}" for k in OPTIONS)
+ONE_OFF = tuple(c for c in CONFIGS if c not in MAIN)
 H_OVER_DX = (16, 40, 80)
 ONE_OFF_H_OVER_DX = (40, 80)
 T_END = 6.0

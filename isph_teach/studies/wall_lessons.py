@@ -109,18 +109,22 @@ def outcome_table(rows):
     return [line("", heads)] + [line(k, c) for k, c in cells.items()]
 
 
+def _suite_rows(path, h_over_dx):
+    """The rows (dicts) of a wall-impact suite CSV at one resolution; '#' lines skipped."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(row for row in fh if not row.startswith("#")))
+    return [r for r in rows if int(r["h_over_dx"]) == h_over_dx]
+
+
 def impact_records(path, h_over_dx):
     """{config: (T, smoothed pressure at 0.2 H, at 0.05 H, of the panel 0.1-0.3 H)} of the
     committed wall-impact series (``data/wall_impact/impact_series.csv``) at one column-height
     resolution."""
     out = {}
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(row for row in fh if not row.startswith("#")):
-            if int(r["h_over_dx"]) != h_over_dx:
-                continue
-            out.setdefault(r["config"], []).append(
-                (float(r["T"]), float(r["P_smoothed"]), float(r["low_P_smoothed"]),
-                 float(r["panel_P_smoothed"])))
+    for r in _suite_rows(path, h_over_dx):
+        out.setdefault(r["config"], []).append(
+            (float(r["T"]), float(r["P_smoothed"]), float(r["low_P_smoothed"]),
+             float(r["panel_P_smoothed"])))
     if not out:
         raise ValueError(f"{path}: no series at h_over_dx = {h_over_dx}")
     return {k: tuple(np.array(c) for c in zip(*v)) for k, v in out.items()}
@@ -133,14 +137,11 @@ def impact_suctions(paths, h_over_dx):
     resolution; a configuration found twice is an error."""
     out = {}
     for path in paths:
-        with open(path, newline="") as fh:
-            for r in csv.DictReader(row for row in fh if not row.startswith("#")):
-                if int(r["h_over_dx"]) != h_over_dx:
-                    continue
-                if r["config"] in out:
-                    raise ValueError(f"{path}: configuration {r['config']!r} found twice")
-                out[r["config"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
-                                        panel=float(r["panel_suction"]), status=r["status"])
+        for r in _suite_rows(path, h_over_dx):
+            if r["config"] in out:
+                raise ValueError(f"{path}: configuration {r['config']!r} found twice")
+            out[r["config"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
+                                    panel=float(r["panel_suction"]), status=r["status"])
     if not out:
         raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
     return out
