@@ -174,3 +174,18 @@ def test_initial_guess_extrapolates_linearly_in_time():
     assert np.allclose(_initial_guess(p1, 0.05, ws), [2.5, 2.75])
     assert np.array_equal(ws["p_prev"], p1) and ws["dt_prev"] == 0.05
     assert _initial_guess(p1, 0.1, None) is p1
+
+
+def test_an_ilu_with_a_zero_pivot_is_a_clear_error_and_an_unconverged_study_row():
+    import scipy.sparse as sp
+    from isph_teach.studies.pressure_iterations import solve_counted
+    A = sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]]))       # singular: ILU has a zero pivot
+    s = SolverSettings(method="bicgstab", preconditioner="ilu", maxiter=77, fallback="none")
+    with pytest.raises(np.linalg.LinAlgError, match="ILU preconditioner could not be built.*"
+                                                    "use preconditioner='jacobi'"):
+        solve_linear(A, np.ones(2), settings=s)
+    row = solve_counted(A, np.ones(2), None, s)
+    assert row["iterations"] == 77 and row["converged"] is False and np.isnan(row["residual"])
+    assert row["failure"] == "the ILU preconditioner could not be built"
+    ok = solve_counted(sp.identity(2, format="csr"), np.ones(2), None, s)
+    assert ok["converged"] and ok["failure"] == "" and ok["iterations"] <= 1

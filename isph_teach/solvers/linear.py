@@ -127,7 +127,12 @@ def _preconditioner(A, kind, aggregates=None):
     if kind == "jacobi":
         inv = inverse_diagonal(A.diagonal())
         return spla.LinearOperator(A.shape, matvec=lambda v: inv * v, dtype=np.float64)
-    ilu = spla.spilu(A.tocsc(), drop_tol=1e-5, fill_factor=20)
+    try:
+        ilu = spla.spilu(A.tocsc(), drop_tol=1e-5, fill_factor=20)
+    except RuntimeError as exc:        # SuperLU: "Factor is exactly singular"
+        raise np.linalg.LinAlgError(
+            f"the ILU preconditioner could not be built ({exc}): the incomplete factors have "
+            f"a zero pivot; use preconditioner='jacobi' or 'two-level'") from exc
     return spla.LinearOperator(A.shape, matvec=ilu.solve, dtype=np.float64)
 
 

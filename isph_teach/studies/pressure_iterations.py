@@ -18,6 +18,7 @@ natural choice of every scheme is BiCGSTAB; GMRES(50) is the second method count
 """
 import csv
 import json
+import math
 import os
 
 import numpy as np
@@ -59,10 +60,26 @@ def _configs(threshold):
             "brookshaw": make_scheme("brookshaw-isph", free_surface_threshold=threshold)}
 
 
+def solve_counted(A, b, x0, settings):
+    """One solve of the study: dict(iterations, residual, converged, failure). A solve whose
+    preconditioner cannot be built (an ILU with a zero pivot) counts ``settings.maxiter``
+    iterations, unconverged, with NaN residual and the reason in ``failure``."""
+    try:
+        with np.errstate(all="ignore"):          # a diverging BiCGSTAB overflows
+            _, info = solve_linear(A, b, x0=x0, settings=settings)
+    except np.linalg.LinAlgError as exc:
+        return dict(iterations=settings.maxiter, residual=math.nan, converged=False,
+                    failure=str(exc).split(" (")[0])
+    return dict(iterations=info.iterations, residual=info.residual,
+                converged=info.converged, failure="")
+
+
 def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
     """Rows (dict) of iteration counts for every system x solver x initial guess at the
     snapshots of ``result`` (all but t = 0 by default). At most ``maxiter`` iterations per
-    solve (GMRES: maxiter / 50 restart cycles); an unconverged solve counts its maxiter."""
+    solve (GMRES: maxiter / 50 restart cycles); an unconverged solve counts its maxiter, and
+    so does a solve whose preconditioner could not be built (an ILU with a zero pivot: row
+    ``converged`` False, ``residual`` NaN, ``failure`` the reason; empty otherwise)."""
     rule = TimeStepRule()
     model = result.model
     rows = []
@@ -80,12 +97,9 @@ def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
                                    maxiter=cap, record_history=False, fallback="none")
                 for guess in ("zero", "warm"):
                     x0 = None if guess == "zero" else np.where(sysm.fixed, 0.0, p_old)
-                    with np.errstate(all="ignore"):  # a diverging BiCGSTAB overflows
-                        _, info = solve_linear(sysm.A, sysm.b, x0=x0, settings=s)
                     rows.append(dict(config_from=result.scheme.name, t=float(snap["t"]),
                                      system=name, method=method, preconditioner=prec,
-                                     guess=guess, iterations=info.iterations,
-                                     residual=info.residual, converged=info.converged,
+                                     guess=guess, **solve_counted(sysm.A, sysm.b, x0, s),
                                      n=int(sysm.A.shape[0]), nnz=int(sysm.A.nnz)))
     return rows
 
