@@ -25,6 +25,19 @@ than 2.5 %). :math:`C_0` is the mean kernel sum over the fluid particles with
 :math:`\mathrm{div}\,\mathbf r_i \ge 1.9` at t = 0 (``interior_kernel_sum`` of
 :mod:`isph_teach.simulation.diagnostics` with that threshold; ``run()`` sets it), so on the initial lattice the term
 is zero to within the lattice's own spread of :math:`C_i`.
+
+A weakness of this per-step form: :math:`\beta` is a fraction *per step*, so the term's
+pressure grows as :math:`1/\Delta t^2` at a given volume error, and the adaptive step
+(:mod:`isph_teach.schemes.timestep`) takes :math:`\sqrt{\max|p|/\rho}` as one of its
+velocities. A particle with a large volume error therefore shortens the next step, which
+raises its correction pressure again: with
+:math:`p \propto \rho\,\beta\,\sigma^2 |C_i - C_0| / (C_0\,\Delta t^2)` the rule's pressure
+velocity is :math:`\propto (\sigma/\Delta t)\sqrt{\beta\,|C_i - C_0|/C_0}`, so the ratio of
+two successive steps goes as :math:`C_u / \sqrt{\beta\,|C_i - C_0|/C_0}` (:math:`C_u` the CFL
+number): a constant of the discretisation decides whether it falls below 1, and a smaller
+:math:`C_u` brings it closer. So a smaller CFL number can fail where the default does not
+(``data/spheric2/README.md`` gives the measured case); a fixed step has no such loop. A
+step-independent form would correct a fraction per unit time instead.
 """
 import numpy as np
 

@@ -2,6 +2,25 @@
 
 The adjoint pressure equation with the implicit delta term of eqs. (11)-(12) in the matrix,
 and the diffusive momentum term of eq. (8) (multiplied by dt: it is an acceleration).
+
+Walls and pairs in a violent flow. The paper's equations hold a wall through the wall rows
+of the pressure system alone, and give two close particles a push that goes as |W'(r)|,
+which vanishes at r = 0. In SPHERIC Test 2 both fail: the jet that overtops the box lands
+as a sheet of free-surface particles (p = 0, so the wall has no pressure to stop it with)
+and goes into the floor, and particles pair up in the jet; without help the run stops after
+the impact. Three options outside the paper hold it, each documented with its formula and
+reference in its module: the wall contact (``wall_contact``,
+:mod:`isph_teach.schemes.wall_contact`, after Koshizuka, Nobe & Oka 1998), the pair
+separation (``pair_separation``, :mod:`isph_teach.schemes.pair_separation`, after Xu,
+Stansby & Laurence 2009) and the volume correction (``volume_correction``,
+:mod:`isph_teach.pressure.volume_correction`, after Asai et al. 2012). All three are off by
+default (the paper's scheme; SPHERIC Test 2 holds it with a mirror safeguard instead,
+``Spheric2Scene.after_step``). What they cost: the contact changes the velocity after the
+projection (a contacted particle's divergence is no longer the solved one), the separation
+moves particles without changing their velocity, and the volume correction's pressure grows
+as 1/dt^2, which the adaptive step can amplify (its module says how). The measurements are in
+``data/spheric2/README.md`` and ``data/wall_impact/README.md``; notebook
+``10_walls_and_pairs`` switches them on and off.
 """
 from dataclasses import dataclass
 
