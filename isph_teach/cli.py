@@ -7,6 +7,7 @@ import signal
 import sys
 import warnings
 
+from .pressure.volume_correction import FORMS as VOLUME_FORMS
 from .scenes import SCENES
 from .schemes import SCHEMES, make_scheme
 from .schemes.timestep import TimeStepRule
@@ -78,6 +79,9 @@ def build_parser():
                    metavar="BETA", help="relaxed density invariance in the pressure equation, "
                    "the fraction of a particle's volume error corrected per step (default 0: "
                    "off, the paper's scheme)")
+    r.add_argument("--volume-correction-form", choices=VOLUME_FORMS, default="per-step",
+                   help="per-step: BETA of the volume error per step (default); per-time: BETA "
+                   "per reference step 0.3 sigma/U, which a smaller step does not make stiffer")
     r.add_argument("--pair-separation", type=_fraction("--pair-separation"), default=0.0,
                    metavar="DX", help="push fluid particles closer than this many dx to "
                    "another particle apart after each step (default 0: off, the paper's "
@@ -235,6 +239,7 @@ def cmd_run(args):
                              shifting_coefficient=args.shifting_coefficient,
                              shifting_correct_velocity=correct,
                              volume_correction=args.volume_correction,
+                             volume_correction_form=args.volume_correction_form,
                              pair_separation=args.pair_separation,
                              wall_contact=args.wall_contact,
                              solver=solver).resolved(scene)

@@ -1,4 +1,5 @@
 """The optional volume correction of the pressure equation (pressure/volume_correction.py)."""
+import json
 import math
 
 import numpy as np
@@ -65,3 +66,46 @@ def test_volume_correction_errors_speak_the_interface(capsys):
     with pytest.raises(SystemExit):
         main(["run", "hydrostatic", "--resolution", "8", "--volume-correction", "-1"])
     assert "--volume-correction must be a number in [0, 1], got '-1'" in capsys.readouterr().err
+
+
+def test_the_per_time_form_scales_beta_with_the_step():
+    """per-step: beta; per-time: beta dt / dt_ref, dt_ref = 0.3 sigma / U (equal at dt_ref)."""
+    from isph_teach.pressure.volume_correction import REFERENCE_CFL, step_fraction
+    from isph_teach import TimeStepRule
+    assert REFERENCE_CFL == TimeStepRule().cfl
+    sigma, speed = 0.01, 2.0
+    dt_ref = 0.3 * sigma / speed
+    assert step_fraction(0.02, "per-step", 0.1 * dt_ref, sigma, speed) == 0.02
+    assert step_fraction(0.02, "per-time", dt_ref, sigma, speed) == pytest.approx(0.02)
+    assert step_fraction(0.02, "per-time", 0.25 * dt_ref, sigma, speed) == pytest.approx(0.005)
+    with pytest.raises(ValueError, match="speed scale > 0"):
+        step_fraction(0.02, "per-time", dt_ref, sigma, 0.0)
+    with pytest.raises(ValueError, match="volume_correction_form must be one of per-step, per-time"):
+        make_scheme("delta-isph", volume_correction=0.02, volume_correction_form="per-second")
+    s = make_scheme("delta-isph", volume_correction=0.02, volume_correction_form="per-time")
+    assert "volume correction (beta=0.02, per time)" in s.describe()
+
+
+def test_a_smaller_cfl_number_holds_spheric2_with_the_per_time_form(capsys, tmp_path):
+    """SPHERIC Test 2 at H/dx 16, the three options, no mirror, CFL 0.15 (half the default) to
+    5 s: with the per-step form the correction's 1/dt^2 pressure and the adaptive step feed
+    each other and the run ran away at 1.3 s (on an AMD EPYC; when depends on the rounding,
+    so that is not tested); with the per-time form it completes, particles apart and volume
+    kept. Also through the CLI flag."""
+    from isph_teach import TimeStepRule
+    r = run("spheric2", "delta-isph", resolution=16, t_end=5.0, timestep=TimeStepRule(cfl=0.15),
+            params={"wall_safeguard": "off"}, wall_contact=0.75, pair_separation=0.5,
+            volume_correction=0.02, volume_correction_form="per-time")
+    s = r.summary()
+    assert s["status"] == "completed" and s["wall_corrections"] == 0
+    assert s["min_fluid_distance_dx"] > 0.1 and abs(s["volume_change"]) < 0.01
+    dt = r.history_arrays()["dt"]
+    assert dt[1:].min() > 0.05 * dt[1:].max()       # no collapse of the step
+    with pytest.raises(SystemExit):
+        main(["run", "hydrostatic", "--resolution", "8", "--volume-correction-form", "hourly"])
+    assert "--volume-correction-form: invalid choice" in capsys.readouterr().err
+    assert main(["run", "hydrostatic", "--resolution", "8", "--t-end", "0.01", "--quiet",
+                 "--volume-correction", "0.02", "--volume-correction-form", "per-time",
+                 "--out", str(tmp_path / "r")]) == 0
+    scheme = json.loads((tmp_path / "r" / "parameters.json").read_text())["scheme"]
+    assert scheme["volume_correction_form"] == "per-time"

@@ -36,14 +36,41 @@ velocity is :math:`\propto (\sigma/\Delta t)\sqrt{\beta\,|C_i - C_0|/C_0}`, so t
 two successive steps goes as :math:`C_u / \sqrt{\beta\,|C_i - C_0|/C_0}` (:math:`C_u` the CFL
 number): a constant of the discretisation decides whether it falls below 1, and a smaller
 :math:`C_u` brings it closer. So a smaller CFL number can fail where the default does not
-(``data/spheric2/README.md`` gives the measured case); a fixed step has no such loop. A
-step-independent form would correct a fraction per unit time instead.
+(``data/spheric2/README.md`` gives the measured case); a fixed step has no such loop.
+
+The per-time form (``volume_correction_form="per-time"``) has no such loop: :math:`\beta` is
+the fraction corrected per *reference step* :math:`\Delta t_{\rm ref} = C_{\rm ref}\,\sigma/U`
+(:math:`C_{\rm ref} = 0.3`, the rule's default CFL number; :math:`U` the scene's speed scale,
+``Model.speed_scale``), whatever the step actually taken:
+
+.. math::  D^-\{\mathbf u^{n+1}\}_i = \frac{\beta}{\Delta t_{\rm ref}}\,\frac{C_i - C_0}{C_0},
+
+i.e. the per-step formula with :math:`\beta\,\Delta t/\Delta t_{\rm ref}` in place of
+:math:`\beta`. Its pressure grows as :math:`1/\Delta t`, the rule's pressure velocity as
+:math:`1/\sqrt{\Delta t}`, so the next step goes as :math:`\sqrt{\Delta t}`: the step settles
+instead of collapsing. At :math:`\Delta t = \Delta t_{\rm ref}` the two forms agree.
 """
 import numpy as np
 
 from ..sph.operators import kernel_sum, position_divergence
 
 FULL_SUPPORT = 1.9    # div r (C_0 / C) at or above which a support counts as full
+FORMS = ("per-step", "per-time")
+REFERENCE_CFL = 0.3   # C_ref of the per-time form: TimeStepRule's default cfl (a test checks)
+
+
+def step_fraction(beta, form, dt, sigma, speed):
+    """The fraction of the volume error this step corrects: ``beta`` in the per-step form,
+    ``beta dt / dt_ref`` with ``dt_ref = REFERENCE_CFL sigma / speed`` in the per-time form
+    (``speed``: the scene's speed scale, > 0)."""
+    if form == "per-step":
+        return beta
+    if form != "per-time":
+        raise ValueError(f"volume_correction_form must be one of {', '.join(FORMS)}, got {form!r}")
+    if not speed > 0:
+        raise ValueError("the per-time volume correction needs a speed scale > 0 (the scene's "
+                         "velocity or pressure scale); use volume_correction_form='per-step'")
+    return beta * dt * speed / (REFERENCE_CFL * sigma)
 
 
 def volume_correction_rhs(pairs, vol, is_fluid, fixed, w0, rho, dt, beta, c_ref):

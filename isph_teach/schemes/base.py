@@ -27,6 +27,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
+from ..pressure.volume_correction import FORMS as VOLUME_FORMS
 from ..scenes.base import parse_switch
 from ..solvers.linear import SolverSettings
 from ..sph import operators as op
@@ -99,6 +100,8 @@ class Scheme(ABC):
     renormalise: renormalised G- inside the delta term (the paper: no noticeable change);
     volume_correction: beta of the relaxed density invariance added to the pressure
     equation (0: off, the paper's scheme; :mod:`isph_teach.pressure.volume_correction`);
+    volume_correction_form: "per-step" (beta per step, the default) or "per-time" (beta per
+    reference step 0.3 sigma / U, which does not feed back into an adaptive step);
     pair_separation: fluid particles closer than this many dx to another particle are
     pushed apart after each step (0: off, the paper's scheme; 0.5 pushes only pairs;
     :mod:`isph_teach.schemes.pair_separation`);
@@ -123,6 +126,7 @@ class Scheme(ABC):
     free_surface_threshold: float = 1.5
     renormalise: bool = False
     volume_correction: float = 0.0
+    volume_correction_form: str = "per-step"
     pair_separation: float = 0.0
     wall_contact: float = 0.0
     solver: SolverSettings = field(default_factory=SolverSettings)
@@ -165,6 +169,9 @@ class Scheme(ABC):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
                              f"a particle's volume error corrected per step), got "
                              f"{self.volume_correction!r}")
+        if self.volume_correction_form not in VOLUME_FORMS:
+            raise ValueError(f"volume_correction_form must be one of {', '.join(VOLUME_FORMS)}, "
+                             f"got {self.volume_correction_form!r}")
         if not _in_unit_interval(self.pair_separation):
             raise ValueError(f"pair_separation must be a distance in dx in [0, 1] (0.5: "
                              f"pairs only), got {self.pair_separation!r}")
@@ -235,7 +242,8 @@ class Scheme(ABC):
             text += f" + shifting (A={self.shifting_coefficient:g}" + (
                 ", velocity corrected)" if self.shifting_correct_velocity else ")")
         if self.volume_correction > 0:
-            text += f" + volume correction (beta={self.volume_correction:g})"
+            form = ", per time" if self.volume_correction_form == "per-time" else ""
+            text += f" + volume correction (beta={self.volume_correction:g}{form})"
         if self.pair_separation > 0:
             text += f" + pair separation ({self.pair_separation:g} dx)"
         if self.wall_contact > 0:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..pressure.assembly import Scratch
-from ..pressure.volume_correction import volume_correction_rhs
+from ..pressure.volume_correction import step_fraction, volume_correction_rhs
 from ..pressure.wall_rows import wall_levels
 from ..solvers.linear import solve_linear
 from ..solvers.two_level import cell_aggregates
@@ -137,8 +137,10 @@ def _predict(state, model, scheme, dt, workspace=None, aggregates=None):
             raise ValueError("volume_correction needs the initial kernel sum C_0: run() sets "
                              "model.kernel_sum_reference (simulation.diagnostics."
                              "interior_kernel_sum with threshold FULL_SUPPORT)")
+        beta = step_fraction(scheme.volume_correction, scheme.volume_correction_form, dt,
+                             model.sigma, model.speed_scale)
         system.b = system.b + volume_correction_rhs(
-            pairs, vol, f, system.fixed, model.w0, model.rho, dt, scheme.volume_correction,
+            pairs, vol, f, system.fixed, model.w0, model.rho, dt, beta,
             model.kernel_sum_reference)
     if aggregates is None:
         aggregates = scheme.solver_settings(model).preconditioner == "two-level"
