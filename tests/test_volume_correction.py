@@ -109,3 +109,22 @@ def test_a_smaller_cfl_number_holds_spheric2_with_the_per_time_form(capsys, tmp_
                  "--out", str(tmp_path / "r")]) == 0
     scheme = json.loads((tmp_path / "r" / "parameters.json").read_text())["scheme"]
     assert scheme["volume_correction_form"] == "per-time"
+
+
+def test_a_runaway_with_the_per_step_form_says_that_a_smaller_cfl_may_not_help():
+    """The runaway message of an adaptive-step run with the per-step correction names the
+    per-time form; without the correction, with the per-time form or at a fixed step it does
+    not (a real run whose speed bound is set so low that the first step trips it)."""
+    from isph_teach import TimeStepRule
+    from isph_teach.simulation.errors import SimulationError
+
+    def message(**options):
+        with pytest.raises(SimulationError, match="ran away") as err:
+            run("dambreak", "delta-isph", resolution=8, t_end=0.05, max_speed_factor=1e-4,
+                **options)
+        return str(err.value)
+    hint = "volume_correction_form='per-time' (--volume-correction-form per-time)"
+    assert hint in message(volume_correction=0.02)
+    assert hint not in message()
+    assert hint not in message(volume_correction=0.02, volume_correction_form="per-time")
+    assert hint not in message(volume_correction=0.02, timestep=TimeStepRule(dt=1e-3))

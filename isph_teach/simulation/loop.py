@@ -364,7 +364,8 @@ class TimeLoop:
                 f"pressure solve did not converge at step {rec.step} (t = {rec.t:.4g} s): "
                 f"{rec.ppe_iterations} iterations, relative residual {rec.ppe_residual:.2e}",
                 RuntimeWarning, stacklevel=4)
-        _check_state(state, model, rec, self.speed_limit)
+        _check_state(state, model, rec, self.speed_limit,
+                     _runaway_hint(result.scheme, self.timestep))
         result._record(rec, ctx_pairs, level)
         result._sample_probes(self.probe_set)
         if self.failures >= self.max_ppe_failures:
@@ -399,7 +400,18 @@ def remove_outflow(state, model):
     return n
 
 
-def _check_state(state, model, rec, speed_limit=math.inf):
+def _runaway_hint(scheme, timestep):
+    """More advice for a runaway where a smaller CFL number may not help: the per-step volume
+    correction with the adaptive step (see :mod:`isph_teach.pressure.volume_correction`)."""
+    if (scheme.volume_correction > 0 and scheme.volume_correction_form == "per-step"
+            and timestep.dt is None):
+        return ("; with the per-step volume correction a smaller CFL number can make it worse "
+                "(its pressure grows as 1/dt^2 and shortens the next step): try "
+                "volume_correction_form='per-time' (--volume-correction-form per-time)")
+    return ""
+
+
+def _check_state(state, model, rec, speed_limit=math.inf, hint=""):
     f = state.is_fluid
     if not np.all(np.isfinite(state.p)):
         raise SimulationError("pressure became NaN or infinite", rec.step, rec.t)
@@ -410,9 +422,8 @@ def _check_state(state, model, rec, speed_limit=math.inf):
         raise SimulationError(f"the fluid speed ran away: max |u| = {speed:.3g} m/s, above the "
                               f"bound {speed_limit:.3g} m/s (max_speed_factor times the "
                               f"scene's velocity scale); try a smaller CFL number or a fixed step "
-                              f"(TimeStepRule(cfl=...) or TimeStepRule(dt=...); --cfl or --dt)",
-                              rec.step,
-                              rec.t)
+                              f"(TimeStepRule(cfl=...) or TimeStepRule(dt=...); --cfl or --dt)"
+                              f"{hint}", rec.step, rec.t)
     out = outside_domain(state, model)
     if out.any():
         x0, x1, y0, y1 = model.domain
