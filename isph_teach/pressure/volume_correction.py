@@ -59,14 +59,20 @@ FORMS = ("per-step", "per-time")
 REFERENCE_CFL = 0.3   # C_ref of the per-time form: TimeStepRule's default cfl (a test checks)
 
 
+def check_form(form):
+    """``form`` if it is one of FORMS, else a ValueError naming them (the one check behind
+    ``Scheme.volume_correction_form`` and :func:`step_fraction`)."""
+    if form not in FORMS:
+        raise ValueError(f"volume_correction_form must be one of {', '.join(FORMS)}, got {form!r}")
+    return form
+
+
 def step_fraction(beta, form, dt, sigma, speed):
     """The fraction of the volume error this step corrects: ``beta`` in the per-step form,
     ``beta dt / dt_ref`` with ``dt_ref = REFERENCE_CFL sigma / speed`` in the per-time form
     (``speed``: the scene's speed scale, > 0)."""
-    if form == "per-step":
+    if check_form(form) == "per-step":
         return beta
-    if form != "per-time":
-        raise ValueError(f"volume_correction_form must be one of {', '.join(FORMS)}, got {form!r}")
     if not speed > 0:
         raise ValueError("the per-time volume correction needs a speed scale > 0 (the scene's "
                          "velocity or pressure scale); use volume_correction_form='per-step'")

@@ -27,7 +27,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
-from ..pressure.volume_correction import FORMS as VOLUME_FORMS
+from ..pressure.volume_correction import check_form as check_volume_form
 from ..scenes.base import parse_switch
 from ..solvers.linear import SolverSettings
 from ..sph import operators as op
@@ -169,9 +169,7 @@ class Scheme(ABC):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
                              f"a particle's volume error corrected per step), got "
                              f"{self.volume_correction!r}")
-        if self.volume_correction_form not in VOLUME_FORMS:
-            raise ValueError(f"volume_correction_form must be one of {', '.join(VOLUME_FORMS)}, "
-                             f"got {self.volume_correction_form!r}")
+        check_volume_form(self.volume_correction_form)
         if not _in_unit_interval(self.pair_separation):
             raise ValueError(f"pair_separation must be a distance in dx in [0, 1] (0.5: "
                              f"pairs only), got {self.pair_separation!r}")
