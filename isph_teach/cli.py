@@ -77,11 +77,12 @@ def build_parser():
                    help="Taylor-correct the velocity of a shifted particle")
     r.add_argument("--volume-correction", type=_fraction("--volume-correction"), default=0.0,
                    metavar="BETA", help="relaxed density invariance in the pressure equation, "
-                   "the fraction of a particle's volume error corrected per step (default 0: "
+                   "the fraction of a particle's volume error corrected per reference step (default 0: "
                    "off, the paper's scheme)")
-    r.add_argument("--volume-correction-form", choices=VOLUME_FORMS, default="per-step",
-                   help="per-step: BETA of the volume error per step (default); per-time: BETA "
-                   "per reference step 0.3 sigma/U, which a smaller step does not make stiffer")
+    r.add_argument("--volume-correction-form", choices=VOLUME_FORMS, default="per-time",
+                   help="per-time: BETA per reference step 0.3 sigma/U, which a smaller step "
+                   "does not make stiffer (default); per-step: BETA of the volume error per "
+                   "step taken")
     r.add_argument("--pair-separation", type=_fraction("--pair-separation"), default=0.0,
                    metavar="DX", help="push fluid particles closer than this many dx to "
                    "another particle apart after each step (default 0: off, the paper's "

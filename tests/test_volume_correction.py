@@ -82,8 +82,11 @@ def test_the_per_time_form_scales_beta_with_the_step():
         step_fraction(0.02, "per-time", dt_ref, sigma, 0.0)
     with pytest.raises(ValueError, match="volume_correction_form must be one of per-step, per-time"):
         make_scheme("delta-isph", volume_correction=0.02, volume_correction_form="per-second")
-    s = make_scheme("delta-isph", volume_correction=0.02, volume_correction_form="per-time")
-    assert "volume correction (beta=0.02, per time)" in s.describe()
+    s = make_scheme("delta-isph", volume_correction=0.02)
+    assert s.volume_correction_form == "per-time"                     # the default
+    assert "volume correction (beta=0.02)" in s.describe()
+    s = make_scheme("delta-isph", volume_correction=0.02, volume_correction_form="per-step")
+    assert "volume correction (beta=0.02, per step)" in s.describe()
 
 
 def test_a_smaller_cfl_number_holds_spheric2_with_the_per_time_form(capsys, tmp_path):
@@ -95,7 +98,7 @@ def test_a_smaller_cfl_number_holds_spheric2_with_the_per_time_form(capsys, tmp_
     from isph_teach import TimeStepRule
     r = run("spheric2", "delta-isph", resolution=16, t_end=5.0, timestep=TimeStepRule(cfl=0.15),
             params={"wall_safeguard": "off"}, wall_contact=0.75, pair_separation=0.5,
-            volume_correction=0.02, volume_correction_form="per-time")
+            volume_correction=0.02)          # the per-time form, the default
     s = r.summary()
     assert s["status"] == "completed" and s["wall_corrections"] == 0
     assert s["min_fluid_distance_dx"] > 0.1 and abs(s["volume_change"]) < 0.01
@@ -105,10 +108,10 @@ def test_a_smaller_cfl_number_holds_spheric2_with_the_per_time_form(capsys, tmp_
         main(["run", "hydrostatic", "--resolution", "8", "--volume-correction-form", "hourly"])
     assert "--volume-correction-form: invalid choice" in capsys.readouterr().err
     assert main(["run", "hydrostatic", "--resolution", "8", "--t-end", "0.01", "--quiet",
-                 "--volume-correction", "0.02", "--volume-correction-form", "per-time",
+                 "--volume-correction", "0.02", "--volume-correction-form", "per-step",
                  "--out", str(tmp_path / "r")]) == 0
     scheme = json.loads((tmp_path / "r" / "parameters.json").read_text())["scheme"]
-    assert scheme["volume_correction_form"] == "per-time"
+    assert scheme["volume_correction_form"] == "per-step"
 
 
 def test_a_runaway_with_the_per_step_form_says_that_a_smaller_cfl_may_not_help():
@@ -124,7 +127,8 @@ def test_a_runaway_with_the_per_step_form_says_that_a_smaller_cfl_may_not_help()
                 **options)
         return str(err.value)
     hint = "volume_correction_form='per-time' (--volume-correction-form per-time)"
-    assert hint in message(volume_correction=0.02)
+    assert hint in message(volume_correction=0.02, volume_correction_form="per-step")
     assert hint not in message()
-    assert hint not in message(volume_correction=0.02, volume_correction_form="per-time")
-    assert hint not in message(volume_correction=0.02, timestep=TimeStepRule(dt=1e-3))
+    assert hint not in message(volume_correction=0.02)     # the per-time form, the default
+    assert hint not in message(volume_correction=0.02, volume_correction_form="per-step",
+                               timestep=TimeStepRule(dt=1e-3))

@@ -26,7 +26,8 @@ than 2.5 %). :math:`C_0` is the mean kernel sum over the fluid particles with
 :mod:`isph_teach.simulation.diagnostics` with that threshold; ``run()`` sets it), so on the initial lattice the term
 is zero to within the lattice's own spread of :math:`C_i`.
 
-A weakness of this per-step form: :math:`\beta` is a fraction *per step*, so the term's
+A weakness of this per-step form (``volume_correction_form="per-step"``, kept to compare
+with): :math:`\beta` is a fraction *per step*, so the term's
 pressure grows as :math:`1/\Delta t^2` at a given volume error, and the adaptive step
 (:mod:`isph_teach.schemes.timestep`) takes :math:`\sqrt{\max|p|/\rho}` as one of its
 velocities. A particle with a large volume error therefore shortens the next step, which
@@ -38,7 +39,7 @@ number): a constant of the discretisation decides whether it falls below 1, and 
 :math:`C_u` brings it closer. So a smaller CFL number can fail where the default does not
 (``data/spheric2/README.md`` gives the measured case); a fixed step has no such loop.
 
-The per-time form (``volume_correction_form="per-time"``) has no such loop: :math:`\beta` is
+The per-time form (``volume_correction_form="per-time"``, the default) has no such loop: :math:`\beta` is
 the fraction corrected per *reference step* :math:`\Delta t_{\rm ref} = C_{\rm ref}\,\sigma/U`
 (:math:`C_{\rm ref} = 0.3`, the rule's default CFL number; :math:`U` the scene's speed scale,
 ``Model.speed_scale``), whatever the step actually taken:

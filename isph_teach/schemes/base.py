@@ -100,8 +100,8 @@ class Scheme(ABC):
     renormalise: renormalised G- inside the delta term (the paper: no noticeable change);
     volume_correction: beta of the relaxed density invariance added to the pressure
     equation (0: off, the paper's scheme; :mod:`isph_teach.pressure.volume_correction`);
-    volume_correction_form: "per-step" (beta per step, the default) or "per-time" (beta per
-    reference step 0.3 sigma / U, which does not feed back into an adaptive step);
+    volume_correction_form: "per-time" (beta per reference step 0.3 sigma / U, the default:
+    it does not feed back into an adaptive step) or "per-step" (beta per step taken);
     pair_separation: fluid particles closer than this many dx to another particle are
     pushed apart after each step (0: off, the paper's scheme; 0.5 pushes only pairs;
     :mod:`isph_teach.schemes.pair_separation`);
@@ -126,7 +126,7 @@ class Scheme(ABC):
     free_surface_threshold: float = 1.5
     renormalise: bool = False
     volume_correction: float = 0.0
-    volume_correction_form: str = "per-step"
+    volume_correction_form: str = "per-time"
     pair_separation: float = 0.0
     wall_contact: float = 0.0
     solver: SolverSettings = field(default_factory=SolverSettings)
@@ -240,7 +240,7 @@ class Scheme(ABC):
             text += f" + shifting (A={self.shifting_coefficient:g}" + (
                 ", velocity corrected)" if self.shifting_correct_velocity else ")")
         if self.volume_correction > 0:
-            form = ", per time" if self.volume_correction_form == "per-time" else ""
+            form = ", per step" if self.volume_correction_form == "per-step" else ""
             text += f" + volume correction (beta={self.volume_correction:g}{form})"
         if self.pair_separation > 0:
             text += f" + pair separation ({self.pair_separation:g} dx)"
