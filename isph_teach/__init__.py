@@ -30,11 +30,11 @@ if not _USER_BLAS_THREADS:
 _os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 from .scenes import SCENES, make_scene
-from .schemes import SCHEMES, Scheme, TimeStepRule, make_scheme, register
+from .schemes import PAPER_ONLY, SCHEMES, Scheme, TimeStepRule, make_scheme, register
 from .simulation.loop import resume, run
 from .simulation.result import Result
 from .solvers.linear import SolverSettings, solve_linear
 
-__all__ = ["run", "resume", "Result", "make_scene", "SCENES", "SCHEMES", "Scheme",
+__all__ = ["run", "resume", "Result", "make_scene", "SCENES", "SCHEMES", "PAPER_ONLY", "Scheme",
            "make_scheme", "register", "SolverSettings", "solve_linear", "TimeStepRule"]
 __version__ = "0.1.0"

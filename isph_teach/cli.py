@@ -75,22 +75,23 @@ def build_parser():
                    help="A in dr = -A h |u| dt grad C (default 2, or the scene's)")
     r.add_argument("--shifting-correct-velocity", choices=("on", "off"),
                    help="Taylor-correct the velocity of a shifted particle")
-    r.add_argument("--volume-correction", type=_fraction("--volume-correction"), default=0.0,
+    r.add_argument("--volume-correction", type=_fraction("--volume-correction"), default=None,
                    metavar="BETA", help="relaxed density invariance in the pressure equation, "
-                   "the fraction of a particle's volume error corrected per reference step (default 0: "
-                   "off, the paper's scheme)")
+                   "the fraction of a particle's volume error corrected per reference step (default: "
+                   "the scene's recommendation, else 0: off, the paper's scheme)")
     r.add_argument("--volume-correction-form", choices=VOLUME_FORMS, default="per-time",
                    help="per-time: BETA per reference step 0.3 sigma/U, which a smaller step "
                    "does not make stiffer (default); per-step: BETA of the volume error per "
                    "step taken")
-    r.add_argument("--pair-separation", type=_fraction("--pair-separation"), default=0.0,
+    r.add_argument("--pair-separation", type=_fraction("--pair-separation"), default=None,
                    metavar="DX", help="push fluid particles closer than this many dx to "
-                   "another particle apart after each step (default 0: off, the paper's "
-                   "scheme; 0.5: pairs only)")
+                   "another particle apart after each step (default: the scene's "
+                   "recommendation, else 0: off, the paper's scheme; 0.5: pairs only)")
     r.add_argument("--wall-contact", type=_number("--wall-contact", contact_allowed,
-                                                   CONTACT_ALLOWED), default=0.0,
+                                                   CONTACT_ALLOWED), default=None,
                    metavar="DX", help="no fluid particle ends a step closer than this many dx "
-                   "to a wall particle (default 0: off, the paper's scheme; e.g. 0.75)")
+                   "to a wall particle (default: the scene's recommendation, else 0: off, the "
+                   "paper's scheme; e.g. 0.75)")
     r.add_argument("--solver", choices=METHODS, default="auto", help="pressure solver")
     r.add_argument("--preconditioner", choices=PRECONDITIONERS, default="auto")
     r.add_argument("--rtol", type=_positive("--rtol"), default=1e-8,

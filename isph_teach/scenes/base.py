@@ -217,6 +217,13 @@ class Scene(ABC):
         particles it changed (0 by default; summed into the run's ``scene_corrections``)."""
         return 0
 
+    def recommended_treatment(self, scheme):
+        """The options outside the paper (``wall_contact``, ``pair_separation``,
+        ``volume_correction``) the scene recommends for the scheme named ``scheme`` when the
+        user leaves them unset: a dict of some of them (an option left out is off); {} by
+        default, the paper's scheme."""
+        return {}
+
     def recommended_shifting(self):
         """Particle-shifting settings the scene recommends when the user leaves shifting
         unset: a dict of shifting, shifting_coefficient, shifting_correct_velocity, or None

@@ -34,6 +34,10 @@ from ..sph import operators as op
 from .wall_contact import ALLOWED as CONTACT_ALLOWED, allowed_distance as contact_allowed
 
 SCHEMES = {}       # name -> Scheme subclass (filled by register)
+# the options outside the paper that a scene may recommend (Scene.recommended_treatment)
+TREATMENT = ("wall_contact", "pair_separation", "volume_correction")
+# the paper's scheme whatever the scene recommends: run(scene, scheme, **PAPER_ONLY)
+PAPER_ONLY = {k: 0.0 for k in TREATMENT}
 
 
 def register(cls):
@@ -100,6 +104,8 @@ class Scheme(ABC):
     renormalise: renormalised G- inside the delta term (the paper: no noticeable change);
     volume_correction: beta of the relaxed density invariance added to the pressure
     equation (0: off, the paper's scheme; :mod:`isph_teach.pressure.volume_correction`);
+    like ``pair_separation`` and ``wall_contact``, None means the scene's recommendation
+    (``Scene.recommended_treatment``), else 0;
     volume_correction_form: "per-time" (beta per reference step 0.3 sigma / U, the default:
     it does not feed back into an adaptive step) or "per-step" (beta per step taken);
     pair_separation: fluid particles closer than this many dx to another particle are
@@ -125,10 +131,10 @@ class Scheme(ABC):
     shifting_correct_velocity: bool | None = None
     free_surface_threshold: float = 1.5
     renormalise: bool = False
-    volume_correction: float = 0.0
+    volume_correction: float | None = None
     volume_correction_form: str = "per-time"
-    pair_separation: float = 0.0
-    wall_contact: float = 0.0
+    pair_separation: float | None = None
+    wall_contact: float | None = None
     solver: SolverSettings = field(default_factory=SolverSettings)
 
     @classmethod
@@ -165,16 +171,16 @@ class Scheme(ABC):
         if a is not None and not (isinstance(a, (int, float)) and math.isfinite(a)
                                   and 0 < a <= 50):
             raise ValueError(f"shifting_coefficient must be a number in (0, 50], got {a!r}")
-        if not _in_unit_interval(self.volume_correction):
+        if self.volume_correction is not None and not _in_unit_interval(self.volume_correction):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
                              f"a particle's volume error corrected per step), got "
                              f"{self.volume_correction!r}")
         check_volume_form(self.volume_correction_form)
-        if not _in_unit_interval(self.pair_separation):
+        if self.pair_separation is not None and not _in_unit_interval(self.pair_separation):
             raise ValueError(f"pair_separation must be a distance in dx in [0, 1] (0.5: "
                              f"pairs only), got {self.pair_separation!r}")
-        if not (_in_unit_interval(self.wall_contact)
-                and contact_allowed(self.wall_contact)):
+        if self.wall_contact is not None and not (_in_unit_interval(self.wall_contact)
+                                                  and contact_allowed(self.wall_contact)):
             raise ValueError(f"wall_contact must be {CONTACT_ALLOWED} (below 1/sqrt 2 a "
                              f"particle can pass between wall particles), got "
                              f"{self.wall_contact!r}")
@@ -186,8 +192,17 @@ class Scheme(ABC):
 
         Shifting left at None follows the scene's ``recommended_shifting()`` when it gives
         one, otherwise the scheme's default (``default_shifting``, A = 2, no velocity
-        correction). Values the user set are never overridden.
+        correction). ``volume_correction``, ``pair_separation`` and ``wall_contact`` left at
+        None follow the scene's ``recommended_treatment(name)``, otherwise 0 (off). Values
+        the user set are never overridden.
         """
+        treatment = scene.recommended_treatment(self.name) if scene is not None else {}
+        unset = {k: float(treatment.get(k, 0.0)) for k in TREATMENT
+                 if getattr(self, k) is None}
+        scheme = replace(self, **unset) if unset else self
+        return scheme._resolved_shifting(scene)
+
+    def _resolved_shifting(self, scene):
         rec = scene.recommended_shifting() if (scene is not None and self.shifting is None) \
             else None
         base = rec or {"shifting": self.default_shifting,
@@ -239,11 +254,14 @@ class Scheme(ABC):
         if self.shifting and not self.default_shifting:
             text += f" + shifting (A={self.shifting_coefficient:g}" + (
                 ", velocity corrected)" if self.shifting_correct_velocity else ")")
-        if self.volume_correction > 0:
+        if self.volume_correction:
             form = ", per step" if self.volume_correction_form == "per-step" else ""
             text += f" + volume correction (beta={self.volume_correction:g}{form})"
-        if self.pair_separation > 0:
+        if self.pair_separation:
             text += f" + pair separation ({self.pair_separation:g} dx)"
-        if self.wall_contact > 0:
+        if self.wall_contact:
             text += f" + wall contact ({self.wall_contact:g} dx)"
+        unset = [k.replace("_", " ") for k in TREATMENT if getattr(self, k) is None]
+        if unset:
+            text += f" ({', '.join(unset)}: the scene's)"
         return text

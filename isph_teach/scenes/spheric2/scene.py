@@ -55,17 +55,38 @@ class Spheric2Scene(Scene):
     wall_height = Param(1.5, "m", "height of the end walls (experiment: 1 m; in 2D the "
                          "run-up on the left wall reaches 1 m at t = 0.93 s)",
                          0.6, 10.0)
-    wall_safeguard = Param(True, "-", "mirror a fluid particle found inside a solid back out "
-                           "(not the paper's method; counted as wall_corrections; off: "
-                           "delta-isph runs away before 6 s at H/dx 16 and 32)",
+    wall_safeguard = Param(False, "-", "mirror a fluid particle found inside a solid back "
+                           "out (not the paper's method, counted as wall_corrections; the "
+                           "scene's default before the recommended options held the run)",
                            kind="bool")
     TANK_LENGTH = 3.22
     DEPTH = 0.55
     COLUMN_X0 = 1.992
     BOX = (0.6635, 0.8245, 0.161)       # x0, x1, height
 
+    # the options the scene recommends (Scene.recommended_treatment): what holds the run
+    # without the mirror, measured in data/spheric2/README.md
+    GUARDS = {"wall_contact": 0.75, "pair_separation": 0.5}
+    VOLUME = {"volume_correction": 0.02}
+
     def reference_value(self):
         return self.DEPTH
+
+    def recommended_treatment(self, scheme):
+        """The wall contact (0.75 dx) and the pair separation (0.5 dx) for every scheme, and
+        for delta-isph the volume correction (beta = 0.02, per time) too.
+
+        Why: the jet that overtops the box lands as a sheet one or two particles thick, all
+        free surface (p = 0), so the wall particles get no pressure to stop it and
+        particles enter the floor (``wall_contact``); in the splash particles pair up, and two
+        particles on one point get no kernel gradient from each other (``pair_separation``);
+        and delta-isph's water spreads by 3-4 % over 6 s at H/dx 32 without the correction.
+        Without them (``wall_contact=0, pair_separation=0, volume_correction=0``, the
+        paper's scheme) delta-isph runs away after the impact unless the mirror
+        (``wall_safeguard=on``) puts the particles back. The volume correction is left off
+        for isph and brookshaw-isph: it has not been measured with them here.
+        """
+        return {**self.GUARDS, **(self.VOLUME if scheme == "delta-isph" else {})}
 
     def validate(self):
         if self.resolution < 6:
@@ -149,9 +170,11 @@ class Spheric2Scene(Scene):
         (floor y < 0, end walls, box) is mirrored back across the nearest exposed face and
         loses its velocity component into the solid. (Mirrored, not put *on* the face:
         two particles put on the same corner coincide, and a zero distance makes the
-        pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method; the run's
-        summary counts the corrections (``wall_corrections``) so that one sees how often it
-        acts. ``wall_safeguard`` off switches it off: delta-isph then runs away before 6 s at
+        pressure system NaN - measured at t = 2.01 s.) Not part of the paper's method and off
+        by default since the recommended options (:meth:`recommended_treatment`) hold the run;
+        ``wall_safeguard=on`` switches it on, and the run's summary counts the corrections
+        (``wall_corrections``) so that one sees how often it acts. Without it and without the
+        options (the paper's scheme) delta-isph runs away before 6 s at
         H/dx 16 and 32 (when it does depends on the machine's rounding: t = 1.26 s and 2.06 s on an
         Intel Xeon, 2.50 s and 1.12 s on an AMD EPYC, with the same code); with
         ``pair_separation=0.5`` and ``volume_correction=0.02`` it reaches 6 s at 16 and 32,
