@@ -4,7 +4,8 @@ Runs :func:`isph_teach.scenes.wall_impact.wall_impact_scene` under delta-isph in
 configurations, to T = t sqrt(g/H) = 6:
 
 * ``paper``: the scheme as the paper gives it (every option off);
-* ``three options``: ``wall_contact=0.75, pair_separation=0.5, volume_correction=0.02``
+* ``three options``: ``wall_contact=0.75, pair_separation=0.5, volume_correction=0.02`` (per
+  time, the default form)
   (:mod:`isph_teach.schemes.wall_contact`, :mod:`isph_teach.schemes.pair_separation`,
   :mod:`isph_teach.pressure.volume_correction`).
 
@@ -29,7 +30,7 @@ import numpy as np
 
 OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
 CONFIGS = {
-    "paper": {},
+    "paper": {k: 0.0 for k in OPTIONS},      # every option off, whatever a scene recommends
     "three options": OPTIONS,
     **{f"no {k.replace('_', ' ')}": {o: v for o, v in OPTIONS.items() if o != k} for k in OPTIONS},
 }
