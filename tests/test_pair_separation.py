@@ -82,17 +82,18 @@ def test_pair_separation_errors_speak_the_interface(capsys):
 
 
 def test_spheric2_holds_without_the_mirror_at_coarse_resolution_only_with_both_options():
-    """SPHERIC Test 2 at H/dx 16 with the wall safeguard off: the paper's scheme runs away
-    after the impact (t > 1 s) and before 6 s; with pair separation (0.5 dx) and the volume
-    correction (beta = 0.02) it reaches 6 s with its particles apart and its volume kept (at
-    H/dx 64 it does not: the issue's note). When the runaway comes depends on the machine's
-    rounding (1.26 s on an Intel Xeon, 2.50 s on an AMD EPYC), so only the window is tested."""
+    """SPHERIC Test 2 at H/dx 16 without the mirror (the scene's default): the paper's scheme
+    (PAPER_ONLY) runs away after the impact (t > 1 s) and before 6 s; with pair separation
+    (0.5 dx) and the volume correction (beta = 0.02) but no wall contact it reaches 6 s with
+    its particles apart and its volume kept (at H/dx 64 it does not: the issue's note). When
+    the runaway comes depends on the machine's rounding (1.26 s on an Intel Xeon, 2.50 s on
+    an AMD EPYC), so only the window is tested."""
+    from isph_teach import PAPER_ONLY
     from isph_teach.simulation.errors import SimulationError
     with pytest.raises(SimulationError, match="ran away") as err:
-        run("spheric2", "delta-isph", resolution=16, t_end=6.0,
-            params={"wall_safeguard": "off"})
+        run("spheric2", "delta-isph", resolution=16, t_end=6.0, **PAPER_ONLY)
     assert 1.0 < err.value.result.failure_t < 6.0
-    r = run("spheric2", "delta-isph", resolution=16, t_end=6.0, params={"wall_safeguard": "off"},
+    r = run("spheric2", "delta-isph", resolution=16, t_end=6.0, wall_contact=0.0,
             pair_separation=0.5, volume_correction=0.02)
     s = r.summary()
     assert s["status"] == "completed" and s["wall_corrections"] == 0

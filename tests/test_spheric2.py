@@ -236,7 +236,7 @@ def test_cli_compare_and_ppe_study(tmp_path, capsys):
 
 
 def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
-    sc = make_scene("spheric2", 16)
+    sc = make_scene("spheric2", 16, wall_safeguard="on")
     model, st = sc.build(3)
     g = sc.geometry()
     f = np.nonzero(st.is_fluid)[0][:4]
@@ -256,13 +256,37 @@ def test_after_step_mirrors_penetrating_particles_out_of_the_solid():
     assert sc.after_step(st) == 0    # the run sums the counts (result.scene_corrections)
 
 
-def test_the_wall_safeguard_is_a_switch():
-    sc = make_scene("spheric2", 16, wall_safeguard="off")
+def test_the_wall_safeguard_is_a_switch_and_off_by_default():
+    sc = make_scene("spheric2", 16)
+    assert sc.wall_safeguard is False
     model, st = sc.build(3)
     f = np.nonzero(st.is_fluid)[0][0]
     st.y[f] = -0.01
     assert sc.after_step(st) == 0 and st.y[f] == -0.01
-    assert make_scene("spheric2", 16).wall_safeguard is True
+    assert make_scene("spheric2", 16, wall_safeguard="on").after_step(st) == 1
+
+
+def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_them(tmp_path):
+    """spheric2's default: wall contact 0.75 dx for every scheme, pair separation 0.5 dx for
+    all but isph, the volume correction (beta 0.02) for delta-isph; an option the user sets wins;
+    PAPER_ONLY is the paper's scheme; another scene recommends nothing. The CLI's default
+    reaches parameters.json."""
+    from isph_teach import PAPER_ONLY, make_scheme
+    sc = make_scene("spheric2", 16)
+    opts = lambda s: (s.wall_contact, s.pair_separation, s.volume_correction)
+    assert opts(make_scheme("delta-isph").resolved(sc)) == (0.75, 0.5, 0.02)
+    assert opts(make_scheme("isph").resolved(sc)) == (0.75, 0.0, 0.0)
+    assert opts(make_scheme("brookshaw-isph").resolved(sc)) == (0.75, 0.5, 0.0)
+    assert opts(make_scheme("delta-isph", pair_separation=0.0).resolved(sc)) == (0.75, 0.0, 0.02)
+    assert opts(make_scheme("delta-isph", **PAPER_ONLY).resolved(sc)) == (0.0, 0.0, 0.0)
+    assert opts(make_scheme("delta-isph").resolved(make_scene("dambreak", 16))) == (0.0, 0.0, 0.0)
+    assert opts(make_scheme("delta-isph").resolved()) == (0.0, 0.0, 0.0)
+    assert "the scene's" in make_scheme("delta-isph").describe()
+    assert main(["run", "spheric2", "--resolution", "8", "--t-end", "0.01", "--quiet",
+                 "--pair-separation", "0", "--out", str(tmp_path / "r")]) == 0
+    scheme = json.loads((tmp_path / "r" / "parameters.json").read_text())["scheme"]
+    assert [scheme[k] for k in ("wall_contact", "pair_separation", "volume_correction")] \
+        == [0.75, 0.0, 0.02]
 
 
 def test_compare_keeps_a_failed_run(tmp_path, monkeypatch):
@@ -282,3 +306,19 @@ def test_compare_keeps_a_failed_run(tmp_path, monkeypatch):
     assert r.failure and len(r.history) == 3
     s = json.loads((tmp_path / "isph" / "summary.json").read_text())
     assert s["status"] == "failed" and (tmp_path / "isph" / "result.pkl").exists()
+
+
+def test_the_ppe_study_summary_gives_medians_beside_means():
+    """One unconverged solve counts at its cap (5000) and dominates the mean; the median and
+    the unconverged count say so (isph_teach.studies.pressure_iterations.summarise)."""
+    from isph_teach.studies.pressure_iterations import summarise
+    rows = [dict(config_from="delta-isph", t=t, system=name, method="bicgstab",
+                 preconditioner="jacobi", guess="zero", iterations=its, converged=its < 5000)
+            for name, counts in (("dg", (100, 5000, 120)), ("dg+delta", (30, 40, 30)),
+                                 ("brookshaw", (50, 60, 60)))
+            for t, its in zip((1.0, 2.0, 3.0), counts)]
+    e = summarise(rows)["bicgstab/jacobi/zero"]
+    assert e["dg_iterations_mean"] == pytest.approx(1740.0) and e["dg_iterations_median"] == 120
+    assert e["dg_unconverged"] == 1 and e["brookshaw_unconverged"] == 0
+    assert e["dg_over_brookshaw_median_ratio"] == pytest.approx(2.0)
+    assert e["dg+delta_over_brookshaw_median_ratio"] == pytest.approx(0.6)

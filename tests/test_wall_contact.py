@@ -92,11 +92,12 @@ def test_wall_contact_errors_speak_the_interface(capsys):
 
 
 def test_spheric2_holds_without_the_mirror_with_the_wall_contact():
-    """SPHERIC Test 2 at H/dx 16 with the wall safeguard off: the paper's scheme runs away
-    before 6 s (tests/test_pair_separation.py); with the wall contact alone (0.75 dx) it
-    reaches 6 s, the contact acting where the mirror acted, and no particle in a wall."""
-    r = run("spheric2", "delta-isph", resolution=16, t_end=6.0,
-            params={"wall_safeguard": "off"}, wall_contact=0.75)
+    """SPHERIC Test 2 at H/dx 16 without the mirror (the scene's default): the paper's scheme
+    runs away before 6 s (tests/test_pair_separation.py); with the wall contact alone
+    (0.75 dx) it reaches 6 s, the contact acting where the mirror acted, and no particle in
+    a wall."""
+    r = run("spheric2", "delta-isph", resolution=16, t_end=6.0, wall_contact=0.75,
+            pair_separation=0.0, volume_correction=0.0)
     s = r.summary()
     assert s["status"] == "completed" and s["wall_corrections"] == 0
     assert s["wall_contacts"] == r.history_arrays()["wall_contacts"].sum() > 0

@@ -38,15 +38,18 @@ def parse_schemes(text):
 
 
 def run_one(scene, scheme, resolution, t_end, out, rtol=1e-8, preconditioner="jacobi",
-            method="auto", progress=False):
-    """Run one scheme into ``out/<scheme>`` and pickle the Result there (result.pkl)."""
+            method="auto", progress=False, params=None, **scheme_options):
+    """Run one scheme into ``out/<scheme>`` and pickle the Result there (result.pkl).
+
+    ``params``: scene parameters (as in ``run()``); ``scheme_options``: the scheme's
+    options (e.g. ``**PAPER_ONLY`` for the paper's scheme whatever the scene recommends)."""
     solver = SolverSettings(method=method, preconditioner=preconditioner, rtol=rtol,
                             record_history=False)
     run_dir = os.path.join(out, scheme)
     # pickle first, then write (a failing figure must not lose an hour of computing)
     try:
-        result = run(scene, make_scheme(scheme, solver=solver), resolution=resolution,
-                     t_end=t_end, progress=progress)
+        result = run(scene, make_scheme(scheme, solver=solver, **scheme_options),
+                     resolution=resolution, t_end=t_end, progress=progress, params=params)
     except SimulationError as exc:
         # keep the failed run up to its failure (summary status "failed"), compare the rest
         result = exc.result

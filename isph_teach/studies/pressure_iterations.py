@@ -105,8 +105,12 @@ def iteration_study(result, times=None, rtol=1e-8, maxiter=5000):
 
 
 def summarise(rows):
-    """Mean iterations per (system, method, preconditioner, guess) and the ratio
-    dg / brookshaw and dg+delta / brookshaw of the per-configuration counts."""
+    """Mean and median iterations per (system, method, preconditioner, guess), how many
+    solves did not converge, and the ratio dg / brookshaw and dg+delta / brookshaw of the
+    per-configuration counts (mean and median).
+
+    An unconverged solve counts at its iteration cap (``solve_counted``), so one of them
+    dominates a mean; the medians and ``*_unconverged`` say how much to trust it."""
     out = {}
     keys = sorted({(r["method"], r["preconditioner"], r["guess"]) for r in rows})
     for key in keys:
@@ -118,6 +122,7 @@ def summarise(rows):
         for name in by:
             its = [r["iterations"] for r in by[name].values()]
             entry[f"{name}_iterations_mean"] = float(np.mean(its))
+            entry[f"{name}_iterations_median"] = float(np.median(its))
             entry[f"{name}_unconverged"] = int(sum(not r["converged"] for r in by[name].values()))
         if "brookshaw" in by:
             for name in ("dg", "dg+delta"):
@@ -125,6 +130,7 @@ def summarise(rows):
                 ratio = [by[name][c]["iterations"] / max(by["brookshaw"][c]["iterations"], 1)
                          for c in common]
                 entry[f"{name}_over_brookshaw_mean_ratio"] = float(np.mean(ratio))
+                entry[f"{name}_over_brookshaw_median_ratio"] = float(np.median(ratio))
                 entry[f"{name}_fewer_iterations_than_brookshaw_percent"] = float(
                     100.0 * (1.0 - np.mean([by[name][c]["iterations"] for c in common])
                              / np.mean([by["brookshaw"][c]["iterations"] for c in common])))
@@ -143,6 +149,7 @@ def write_ppe_study(results, out, rtol=1e-8, times=None):
         rows += iteration_study(r, times=times, rtol=rtol)
     if not rows:
         raise ValueError("no snapshots to study")
+    os.makedirs(out, exist_ok=True)
     csv_path = os.path.join(out, "ppe_study.csv")
     with open(csv_path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))

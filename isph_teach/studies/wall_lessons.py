@@ -1,7 +1,8 @@
 r"""Helpers of the lesson notebooks/10_walls_and_pairs: what the three wall and spray options
 of delta-isph do, and what each costs.
 
-The options (all off by default, i.e. the paper's scheme):
+The options (off unless asked for or recommended by the scene: SPHERIC Test 2 recommends
+them, ``Scene.recommended_treatment``; ``PAPER_ONLY`` switches them off, the paper's scheme):
 
 * ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`): no fluid particle ends a step
   closer than :math:`d_c` to a wall particle;
@@ -32,12 +33,15 @@ import numpy as np
 
 OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)   # = bench.impact's
 
-# committed SPHERIC Test 2 runs at H/dx 64 (folders of data/spheric2), in the lesson's order
+# committed SPHERIC Test 2 runs at H/dx 64 (folders of data/spheric2), in the lesson's order:
+# the paper's scheme with the mirror (the scene's default until issue 16), the three options
+# with the volume correction's per-step form, and the scene's default (per-time form)
 COMMITTED_64 = (
-    ("mirror (the scene's default), Intel", "res64/delta-isph"),
-    ("mirror (the scene's default), AMD", "res64-amd"),
-    ("three options, mirror off, Intel", "res64-options"),
-    ("three options, mirror off, AMD", "res64-options-amd"),
+    ("paper + mirror, Intel", "res64-mirror/delta-isph"),
+    ("paper + mirror, AMD", "res64-mirror-amd"),
+    ("options, per step, Intel", "res64-options"),
+    ("options, per step, AMD", "res64-options-amd"),
+    ("options, per time (default), AMD", "res64-options-per-time"),
 )
 
 COLUMNS = (("status", "{}"), ("t_reached", "{:.2f} s"), ("wall_corrections", "{:d}"),

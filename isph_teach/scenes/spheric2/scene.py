@@ -66,15 +66,18 @@ class Spheric2Scene(Scene):
 
     # the options the scene recommends (Scene.recommended_treatment): what holds the run
     # without the mirror, measured in data/spheric2/README.md
-    GUARDS = {"wall_contact": 0.75, "pair_separation": 0.5}
-    VOLUME = {"volume_correction": 0.02}
+    TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
+                                "volume_correction": 0.02},
+                 "brookshaw-isph": {"wall_contact": 0.75, "pair_separation": 0.5},
+                 "isph": {"wall_contact": 0.75}}
 
     def reference_value(self):
         return self.DEPTH
 
     def recommended_treatment(self, scheme):
-        """The wall contact (0.75 dx) and the pair separation (0.5 dx) for every scheme, and
-        for delta-isph the volume correction (beta = 0.02, per time) too.
+        """The wall contact (0.75 dx) for every scheme; the pair separation (0.5 dx) for
+        delta-isph, brookshaw-isph and any other scheme but isph; the volume correction
+        (beta = 0.02, per time) for delta-isph.
 
         Why: the jet that overtops the box lands as a sheet one or two particles thick, all
         free surface (p = 0), so the wall particles get no pressure to stop it and
@@ -84,9 +87,12 @@ class Spheric2Scene(Scene):
         Without them (``wall_contact=0, pair_separation=0, volume_correction=0``, the
         paper's scheme) delta-isph runs away after the impact unless the mirror
         (``wall_safeguard=on``) puts the particles back. The volume correction is left off
-        for isph and brookshaw-isph: it has not been measured with them here.
+        for isph and brookshaw-isph: it has not been measured with them here. isph gets no
+        pair separation: its checkerboarded pressure gives a moved particle a pressure far
+        off its neighbours', and at H/dx 16 the separation made the spatial noise spike to
+        6.6e4 rho g H after the impact (1.3 with the contact alone, as with the mirror).
         """
-        return {**self.GUARDS, **(self.VOLUME if scheme == "delta-isph" else {})}
+        return dict(self.TREATMENT.get(scheme, self.TREATMENT["brookshaw-isph"]))
 
     def validate(self):
         if self.resolution < 6:
