@@ -189,3 +189,16 @@ def test_an_ilu_with_a_zero_pivot_is_a_clear_error_and_an_unconverged_study_row(
     assert row["failure"] == "the ILU preconditioner could not be built"
     ok = solve_counted(sp.identity(2, format="csr"), np.ones(2), None, s)
     assert ok["converged"] and ok["failure"] == "" and ok["iterations"] <= 1
+
+
+def test_an_ilu_that_cannot_be_built_falls_back_to_the_sparse_lu_in_a_run():
+    """With the fallback (a run's default) a zero pivot of the ILU does not stop the solve:
+    it goes to the sparse LU and says so; this system is singular (SuperLU's ILU pivots, so
+    a small regular matrix does not make it fail), and is then reported unconverged, not
+    raised: a run counts it as a PPE failure. (The regular case: SPHERIC Test 2, isph at
+    H/dx 32 and a fixed 0.5 ms step with the ILU, t = 0.33 s, data/spheric2/fixed-dt.)"""
+    import scipy.sparse as sp
+    singular = sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]]))
+    s = SolverSettings(method="bicgstab", preconditioner="ilu")
+    x, info = solve_linear(singular, np.array([1.0, 2.0]), settings=s)
+    assert not info.converged and info.method == "bicgstab(ilu not built)+direct"

@@ -6,6 +6,7 @@ the convergence flag and the residual history (one entry per iteration; for CG a
 BiCGSTAB the true residual of each iterate, for GMRES the preconditioned residual norm that
 scipy reports). Nothing here raises on non-convergence: the caller decides.
 """
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numba
@@ -59,8 +60,10 @@ class SolverSettings:
     break down on the hard systems of an impact, data/bench/README.md); the SolveInfo then
     reports method
     ``bicgstab+gmres`` (or ``bicgstab+gmres+direct``), the iterations of all attempts and
-    the best residual.
-    ``none`` keeps the failed result (for counting iterations of one method alone).
+    the best residual. An ILU that cannot be built (a zero pivot) goes to the sparse LU
+    directly (``bicgstab(ilu not built)+direct``).
+    ``none`` keeps the failed result (for counting iterations of one method alone), and an
+    ILU that cannot be built is a ``numpy.linalg.LinAlgError``.
     """
 
     method: str = "auto"
@@ -186,10 +189,26 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
     if method.startswith("numba"):
         x, info = _solve_numba(A, b, x0, settings, method, bnorm, aggregates)
     else:
-        x, info = _krylov(A, b, x0, settings, method, bnorm, aggregates)
+        try:
+            x, info = _krylov(A, b, x0, settings, method, bnorm, aggregates)
+        except np.linalg.LinAlgError:
+            # the ILU could not be built: with the fallback allowed, the sparse LU it ends
+            # in anyway (GMRES would need the same preconditioner); without, the error
+            if settings.fallback != "gmres" or isinstance(A, _GaugedOperator):
+                raise
+            return _direct(A, b, bnorm, settings, f"{method}(ilu not built)+direct")
     if not info.converged and method.endswith("bicgstab") and settings.fallback == "gmres":
         x, info = _fallback(A, b, x0, settings, bnorm, x, info, aggregates)
     return x, info
+
+
+def _direct(A, b, bnorm, settings, label):
+    """Sparse LU, converged if its residual is within ten times rtol (and finite)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", spla.MatrixRankWarning)   # reported as unconverged
+        x = spla.spsolve(A.tocsc(), b)
+    r = float(np.linalg.norm(b - A @ x)) / bnorm
+    return x, SolveInfo(label, "none", 1, r, bool(np.isfinite(r) and r <= 10.0 * settings.rtol), [r])
 
 
 def _fallback(A, b, x0, settings, bnorm, x, info, aggregates):
