@@ -209,12 +209,20 @@ def _parse_sets(items, scene_cls):
 
 
 def cmd_scenes():
+    from .scenes import make_scene
     for name, cls in SCENES.items():
         print(f"{name}: {cls.summary}")
         print(f"  resolution = particles per {cls.reference_length}")
         for key, p in cls.parameters().items():
             default = "auto" if p.default is None else p.default
             print(f"  {key:<14} default {default!s:<10} [{p.unit}]  {p.doc}")
+        scene = make_scene(name, 16)
+        recommended = {s: scene.recommended_treatment(s) for s in SCHEMES}
+        if any(recommended.values()):
+            print("  options it recommends where unset (0 to switch one off):")
+            for s, options in recommended.items():
+                text = ", ".join(f"{k.replace('_', '-')} {v:g}" for k, v in options.items())
+                print(f"    {s:<14} {text or 'none'}")
         print()
     return 0
 

@@ -13,12 +13,15 @@ reference in its module: the wall contact (``wall_contact``,
 :mod:`isph_teach.schemes.wall_contact`, after Koshizuka, Nobe & Oka 1998), the pair
 separation (``pair_separation``, :mod:`isph_teach.schemes.pair_separation`, after Xu,
 Stansby & Laurence 2009) and the volume correction (``volume_correction``,
-:mod:`isph_teach.pressure.volume_correction`, after Asai et al. 2012). All three are off by
-default (the paper's scheme; SPHERIC Test 2 holds it with a mirror safeguard instead,
-``Spheric2Scene.after_step``). What they cost: the contact changes the velocity after the
-projection (a contacted particle's divergence is no longer the solved one), the separation
-moves particles without changing their velocity, and the volume correction's pressure grows
-as 1/dt^2, which the adaptive step can amplify (its module says how). The measurements are in
+:mod:`isph_teach.pressure.volume_correction`, after Asai et al. 2012). All three are off
+unless asked for or recommended by the scene (``Scene.recommended_treatment``): SPHERIC Test
+2 recommends all three for this scheme, in place of the mirror safeguard it used before
+(``Spheric2Scene.after_step``, now off by default); ``PAPER_ONLY`` gives the paper's scheme.
+What they cost: the contact changes the velocity after the projection (a contacted
+particle's divergence is no longer the solved one), the separation moves particles without
+changing their velocity, and the volume correction adds a pressure that grows as 1/dt at a
+given volume error (as 1/dt^2 in its per-step form, which the adaptive step can amplify: its
+module says how). The measurements are in
 ``data/spheric2/README.md`` and ``data/wall_impact/README.md``; notebook
 ``10_walls_and_pairs`` switches them on and off.
 """

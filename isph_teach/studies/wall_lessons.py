@@ -41,7 +41,7 @@ COMMITTED_64 = (
     ("paper + mirror, AMD", "res64-mirror-amd"),
     ("options, per step, Intel", "res64-options"),
     ("options, per step, AMD", "res64-options-amd"),
-    ("options, per time (default), AMD", "res64-options-per-time"),
+    ("options, per time (default), AMD", "res64/delta-isph"),
 )
 
 COLUMNS = (("status", "{}"), ("t_reached", "{:.2f} s"), ("wall_corrections", "{:d}"),
