@@ -267,15 +267,15 @@ def test_the_wall_safeguard_is_a_switch_and_off_by_default():
 
 
 def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_them(tmp_path):
-    """spheric2's default: wall contact 0.75 dx for every scheme, pair separation 0.5 dx for
-    all but isph, the volume correction (beta 0.02) for delta-isph; an option the user sets wins;
+    """spheric2's default: wall contact 0.75 dx and pair separation 0.5 dx for every scheme,
+    the volume correction (beta 0.02) for delta-isph; an option the user sets wins;
     PAPER_ONLY is the paper's scheme; another scene recommends nothing. The CLI's default
     reaches parameters.json."""
     from isph_teach import PAPER_ONLY, make_scheme
     sc = make_scene("spheric2", 16)
     opts = lambda s: (s.wall_contact, s.pair_separation, s.volume_correction)
     assert opts(make_scheme("delta-isph").resolved(sc)) == (0.75, 0.5, 0.02)
-    assert opts(make_scheme("isph").resolved(sc)) == (0.75, 0.0, 0.0)
+    assert opts(make_scheme("isph").resolved(sc)) == (0.75, 0.5, 0.0)
     assert opts(make_scheme("brookshaw-isph").resolved(sc)) == (0.75, 0.5, 0.0)
     assert opts(make_scheme("delta-isph", pair_separation=0.0).resolved(sc)) == (0.75, 0.0, 0.02)
     assert opts(make_scheme("delta-isph", **PAPER_ONLY).resolved(sc)) == (0.0, 0.0, 0.0)

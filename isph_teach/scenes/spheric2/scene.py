@@ -69,15 +69,14 @@ class Spheric2Scene(Scene):
     TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
                                 "volume_correction": 0.02},
                  "brookshaw-isph": {"wall_contact": 0.75, "pair_separation": 0.5},
-                 "isph": {"wall_contact": 0.75}}
+                 "isph": {"wall_contact": 0.75, "pair_separation": 0.5}}
 
     def reference_value(self):
         return self.DEPTH
 
     def recommended_treatment(self, scheme):
-        """The wall contact (0.75 dx) for every scheme; the pair separation (0.5 dx) for
-        delta-isph, brookshaw-isph and any other scheme but isph; the volume correction
-        (beta = 0.02, per time) for delta-isph.
+        """The wall contact (0.75 dx) and the pair separation (0.5 dx) for every scheme, and
+        the volume correction (beta = 0.02, per time) for delta-isph.
 
         Why: the jet that overtops the box lands as a sheet one or two particles thick, all
         free surface (p = 0), so the wall particles get no pressure to stop it and
@@ -87,10 +86,11 @@ class Spheric2Scene(Scene):
         Without them (``wall_contact=0, pair_separation=0, volume_correction=0``, the
         paper's scheme) delta-isph runs away after the impact unless the mirror
         (``wall_safeguard=on``) puts the particles back. The volume correction is left off
-        for isph and brookshaw-isph: it has not been measured with them here. isph gets no
-        pair separation: its checkerboarded pressure gives a moved particle a pressure far
-        off its neighbours', and at H/dx 16 the separation made the spatial noise spike to
-        6.6e4 rho g H after the impact (1.3 with the contact alone, as with the mirror).
+        for isph and brookshaw-isph: it has not been measured with them here. For isph the
+        separation has a price: at H/dx 16 its spatial pressure noise spiked to 6.6e4 rho g H
+        at one step after the impact (1.3 with the contact alone, as with the mirror); but
+        with the contact alone its fixed-step run at H/dx 32 (0.5 ms, ILU) stopped at 1.14 s
+        with the pressure NaN, and with both it completes (data/spheric2/README.md).
         """
         return dict(self.TREATMENT.get(scheme, self.TREATMENT["brookshaw-isph"]))
 
