@@ -28,5 +28,5 @@ def test_a_table_has_a_column_per_run_and_dashes_for_what_a_summary_lacks(tmp_pa
 
 def test_the_committed_runs_make_a_table():
     text = table([os.path.join(DATA, "res64-mirror", "delta-isph"),
-                  os.path.join(DATA, "res64-options-per-time")])
+                  os.path.join(DATA, "res64", "delta-isph")])
     assert "| mirror corrections | 649553 | 0 |" in text
