@@ -281,7 +281,6 @@ def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_th
     assert opts(make_scheme("delta-isph", **PAPER_ONLY).resolved(sc)) == (0.0, 0.0, 0.0)
     assert opts(make_scheme("delta-isph").resolved(make_scene("dambreak", 16))) == (0.0, 0.0, 0.0)
     assert opts(make_scheme("delta-isph").resolved()) == (0.0, 0.0, 0.0)
-    assert "the scene's" in make_scheme("delta-isph").describe()
     assert main(["run", "spheric2", "--resolution", "8", "--t-end", "0.01", "--quiet",
                  "--pair-separation", "0", "--out", str(tmp_path / "r")]) == 0
     scheme = json.loads((tmp_path / "r" / "parameters.json").read_text())["scheme"]

@@ -249,7 +249,8 @@ class Scheme(ABC):
         return replace(s, preconditioner=self.default_preconditioner(model))
 
     def describe(self):
-        """One line: the name, its coefficients and any shifting beyond its default."""
+        """One line: the name, its coefficients, any shifting beyond its default and the options
+        outside the paper that are on (options left unset, None, are not named)."""
         text = self.name
         if self.shifting and not self.default_shifting:
             text += f" + shifting (A={self.shifting_coefficient:g}" + (
@@ -261,7 +262,4 @@ class Scheme(ABC):
             text += f" + pair separation ({self.pair_separation:g} dx)"
         if self.wall_contact:
             text += f" + wall contact ({self.wall_contact:g} dx)"
-        unset = [k.replace("_", " ") for k in TREATMENT if getattr(self, k) is None]
-        if unset:
-            text += f" ({', '.join(unset)}: the scene's)"
         return text
