@@ -173,7 +173,7 @@ class Scheme(ABC):
             raise ValueError(f"shifting_coefficient must be a number in (0, 50], got {a!r}")
         if self.volume_correction is not None and not _in_unit_interval(self.volume_correction):
             raise ValueError(f"volume_correction must be a number in [0, 1] (the fraction of "
-                             f"a particle's volume error corrected per step), got "
+                             f"a particle's volume error corrected per reference step), got "
                              f"{self.volume_correction!r}")
         check_volume_form(self.volume_correction_form)
         if self.pair_separation is not None and not _in_unit_interval(self.pair_separation):
