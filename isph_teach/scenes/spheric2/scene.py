@@ -88,7 +88,9 @@ class Spheric2Scene(Scene):
         (``wall_safeguard=on``) puts the particles back. The volume correction is left off
         for isph and brookshaw-isph: it has not been measured with them here. For isph the
         separation has a price: at H/dx 16 its spatial pressure noise spiked to 6.6e4 rho g H
-        at one step after the impact (1.3 with the contact alone, as with the mirror); but
+        at one step after the impact (1.3 with the contact alone, as with the mirror): a
+        droplet of four spray particles, alone over the box and held 0.48 dx apart by the
+        separation, at -39 MPa in the middle and +8.8 MPa around it; but
         with the contact alone its fixed-step run at H/dx 32 (0.5 ms, ILU) stopped at 1.14 s
         with the pressure NaN, and with both it completes (data/spheric2/README.md).
         """
