@@ -59,11 +59,20 @@ def test_sweep_with_a_local_dask_cluster():
 
 def test_stability_points_and_limits():
     pts = stability.points()
-    per_scheme = {s: sum(p["scheme"] == s for p in pts) for s in stability.SCHEMES}
+    full = [c for c in stability.CASES if "scans" not in stability.CASES[c]]
+    per_scheme = {s: sum(p["scheme"] == s and p["case"] in full for p in pts)
+                  for s in stability.SCHEMES}
     n_common = sum(len(v) for k, v in stability.SCANS.items() if k not in stability.DELTA_ONLY)
     n_delta = sum(len(stability.SCANS[k]) for k in stability.DELTA_ONLY)
-    assert per_scheme["isph"] == per_scheme["brookshaw-isph"] == 3 * n_common
-    assert per_scheme["delta-isph"] == 3 * (n_common + n_delta)
+    assert per_scheme["isph"] == per_scheme["brookshaw-isph"] == len(full) * n_common
+    assert per_scheme["delta-isph"] == len(full) * (n_common + n_delta)
+    # the wall-impact case: its resolution axis 16-128 to T = 8, without isph, on its tank
+    wall = [p for p in pts if p["case"] == "wall-impact"]
+    assert {p["parameter"] for p in wall} == {"resolution"} and {p["scheme"] for p in wall} \
+        == {"delta-isph", "brookshaw-isph"}
+    assert sorted({p["resolution"] for p in wall}) == [16, 24, 32, 48, 64, 96, 128]
+    assert all(p["params"]["aspect"] == 0.5 and p["t_end"] == pytest.approx(1.399, abs=1e-3)
+               for p in wall)
     both = [p for p in pts if p["parameter"] == "delta_at_cfl2"]
     assert all(p["timestep"] == {"cfl": 2.0} and "delta" in p["scheme_options"] for p in both)
     rows = [dict(case="c", scheme="s", parameter="cfl", value=v, bounded=b)

@@ -67,10 +67,13 @@ def test_scenes_lists_every_declared_parameter_with_unit_and_default(capsys):
             line = next(ln for ln in blocks[name].splitlines() if ln.split()[:1] == [key])
             default = "auto" if p.default is None else str(p.default)
             assert f"default {default}" in line and f"[{p.unit}]" in line, line
-    # the options a scene recommends: spheric2 lists them per scheme, the others none
-    assert "delta-isph     wall-contact 0.75, pair-separation 0.5, volume-correction 0.02" \
-        in blocks["spheric2"]
-    assert all("recommends" not in b for n, b in blocks.items() if n != "spheric2")
+    # the options a scene recommends: spheric2 and the dam break list them per scheme, the
+    # others none
+    for name in ("spheric2", "dambreak"):
+        assert "delta-isph     wall-contact 0.75, pair-separation 0.5, volume-correction 0.02" \
+            in blocks[name]
+    assert all("recommends" not in b for n, b in blocks.items()
+               if n not in ("spheric2", "dambreak"))
 
 
 def test_a_scene_parameter_is_a_declared_attribute_and_cannot_be_changed():

@@ -37,6 +37,13 @@ def test_the_new_scheme_is_not_isph_and_the_cli_knows_it(shifted, tmp_path):
         run("hydrostatic", "isph-shifted", resolution=8, t_end=0.02, delta=0.1)
 
 
+def test_a_new_scheme_gets_the_scenes_recommendation_for_any_scheme(shifted):
+    # spheric2 recommends the contact and the separation for a scheme it does not name
+    from isph_teach import make_scene, make_scheme
+    s = make_scheme("isph-shifted").resolved(make_scene("spheric2", 8))
+    assert (s.wall_contact, s.pair_separation, s.volume_correction) == (0.75, 0.5, 0.0)
+
+
 def test_unregistered_schemes_are_unknown():
     assert "isph-shifted" not in SCHEMES
     with pytest.raises(ValueError, match="unknown scheme 'isph-shifted'"):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from isph_teach import SolverSettings, solve_linear
+from isph_teach import PAPER_ONLY, SolverSettings, solve_linear
 from isph_teach.pressure.wall_rows import wall_layers_needed
 from isph_teach.scenes import make_scene
 from isph_teach.schemes import build_pressure_system, make_scheme
@@ -17,7 +17,7 @@ from isph_teach.solvers.two_level import TwoLevel, cell_aggregates
 def dambreak():
     """A delta-isph dam-break system (H/dx 24) with many p = 0 rows (the tank's lid)."""
     scene = make_scene("dambreak", 24)
-    scheme = make_scheme("delta-isph").resolved(scene)
+    scheme = make_scheme("delta-isph", **PAPER_ONLY).resolved(scene)   # the paper's system
     model, state = scene.build(wall_layers_needed(scene.h, scene.dx, scheme.wall_reach))
     system = build_pressure_system(state, model, scheme, 2e-4)
     assert system.fixed.sum() > 0.2 * len(system.b)

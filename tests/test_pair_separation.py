@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from isph_teach import make_scene, make_scheme, run
+from isph_teach import PAPER_ONLY, make_scene, make_scheme, run
 from isph_teach.cli import main
 from isph_teach.schemes.pair_separation import MAX_SHIFT_DX, XU_COEFFICIENT, separate_pairs
 from isph_teach.sph.neighbours import find_pairs
@@ -64,8 +64,9 @@ def test_the_dam_break_keeps_its_particles_apart():
     """Dam break, 16 particles per column width, to T = 8: the closest fluid pair comes
     within 0.001 dx without the separation and stays beyond 0.1 dx with it (0.5 dx)."""
     t_end = 8 / math.sqrt(2 * 9.81 / 0.05715)
-    plain = run("dambreak", "delta-isph", resolution=16, t_end=t_end).summary()
-    apart = run("dambreak", "delta-isph", resolution=16, t_end=t_end, pair_separation=0.5)
+    plain = run("dambreak", "delta-isph", resolution=16, t_end=t_end, **PAPER_ONLY).summary()
+    apart = run("dambreak", "delta-isph", resolution=16, t_end=t_end,
+                **dict(PAPER_ONLY, pair_separation=0.5))
     s = apart.summary()
     assert plain["min_fluid_distance_dx"] < 0.01
     assert s["status"] == "completed" and s["min_fluid_distance_dx"] > 0.1

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from isph_teach import SolverSettings, solve_linear
+from isph_teach import PAPER_ONLY, SolverSettings, solve_linear
 from isph_teach.scenes import make_scene
 from isph_teach.pressure.wall_rows import wall_layers_needed
 from isph_teach.schemes import build_pressure_system, make_scheme
@@ -18,7 +18,7 @@ def _build(scene, scheme):
 def dambreak_system():
     """The delta-isph pressure system of a dam break column at H/dx = 32, just released."""
     scene = make_scene("dambreak", 32)
-    scheme = make_scheme("delta-isph").resolved(scene)
+    scheme = make_scheme("delta-isph", **PAPER_ONLY).resolved(scene)   # the paper's system
     model, state = _build(scene, scheme)
     system = build_pressure_system(state, model, scheme, 2e-4)
     return state, model, system

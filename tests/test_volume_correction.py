@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from isph_teach import make_scene, make_scheme, run
+from isph_teach import PAPER_ONLY, make_scene, make_scheme, run
 from isph_teach.cli import main
 from isph_teach.pressure.volume_correction import FULL_SUPPORT, volume_correction_rhs
 from isph_teach.simulation.diagnostics import interior_kernel_sum
@@ -44,7 +44,7 @@ def test_the_dam_break_keeps_its_volume_with_the_correction():
     out = {}
     for beta in (0.0, 0.02):
         r = run("dambreak", "delta-isph", resolution=16, t_end=8 / math.sqrt(2 * 9.81 / 0.05715),
-                volume_correction=beta)
+                **dict(PAPER_ONLY, volume_correction=beta))
         out[beta] = r.summary()
     assert out[0.0]["volume_change"] > 0.015
     assert abs(out[0.02]["volume_change"]) < 0.005

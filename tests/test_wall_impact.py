@@ -100,15 +100,20 @@ def test_a_broken_point_is_a_row_that_says_so():
     assert row["status"] == "error" and "h_over_dx" in row["error"]
 
 
-def test_the_one_option_off_runs_leave_out_each_option_once():
+def test_the_one_option_off_runs_switch_off_each_option_once():
+    # every configuration names all three options: one left out would follow the scene's
+    # recommendation (the dam break recommends all three for delta-isph)
     from isph_teach.bench.impact import CONFIGS, MAIN, ONE_OFF, OPTIONS
+    from isph_teach.scenes.wall_impact import wall_impact_scene
     assert [p["config"] for p in points()] == [c for c in MAIN for _ in range(3)]
     off = points(one_off=True)
     assert {p["h_over_dx"] for p in off} == {40, 80} and len(off) == 2 * len(OPTIONS)
-    left_out = [set(OPTIONS) - set(CONFIGS[c]) for c in ONE_OFF]
-    assert sorted(map(sorted, left_out)) == sorted([k] for k in OPTIONS)   # each one, once
+    assert all(set(CONFIGS[c]) == set(OPTIONS) for c in CONFIGS)
+    assert wall_impact_scene(8).recommended_treatment("delta-isph") == OPTIONS
+    switched_off = [[k for k in OPTIONS if CONFIGS[c][k] == 0.0] for c in ONE_OFF]
+    assert sorted(switched_off) == sorted([k] for k in OPTIONS)   # each one, once
     for c in ONE_OFF:
-        assert all(CONFIGS[c][k] == OPTIONS[k] for k in CONFIGS[c])
+        assert all(CONFIGS[c][k] in (0.0, OPTIONS[k]) for k in OPTIONS)
     assert {p["h_over_dx"] for p in points(quick=True, one_off=True)} == {8}
 
 

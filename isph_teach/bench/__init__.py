@@ -4,7 +4,8 @@ Suites write a CSV, a PNG and ``machine.json`` under ``runs/bench/`` (or ``--out
 committed results in ``data/bench/`` are refreshed only with ``--out data/bench``):
 
 * ``stability`` — where each scheme stays bounded, scanning CFL, delta, alpha, resolution
-  and viscosity on hydrostatic, dambreak and taylor-green (:mod:`.stability`);
+  and viscosity on hydrostatic, dambreak and taylor-green, and the resolution (16-128) of
+  the dam break that hits a wall, to T = 8 (:mod:`.stability`);
 * ``cost`` — microseconds per fluid (and per total) particle-step, split by phase, against
   N and on 1 and all threads (:mod:`.cost`);
 * ``ppe`` — iterations and time to a tolerance for each pressure system, solver and

@@ -10,7 +10,7 @@ configurations, to T = t sqrt(g/H) = 6:
   :mod:`isph_teach.pressure.volume_correction`).
 
 With ``--one-option-off`` (``points(one_off=True)``) it runs instead the three options with
-one of them left out (``no wall contact``, ``no pair separation``, ``no volume correction``)
+one of them off (``no wall contact``, ``no pair separation``, ``no volume correction``)
 at H/dx 40 and 80: which option the impact suction comes from.
 
 For each run, the probe metrics of :func:`isph_teach.scenes.wall_impact.impact_metrics`
@@ -32,7 +32,8 @@ OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
 CONFIGS = {
     "paper": {k: 0.0 for k in OPTIONS},      # every option off, whatever a scene recommends
     "three options": OPTIONS,
-    **{f"no {k.replace('_', ' ')}": {o: v for o, v in OPTIONS.items() if o != k} for k in OPTIONS},
+    # one option off (0, not left out: a left-out option follows the scene's recommendation)
+    **{f"no {k.replace('_', ' ')}": {**OPTIONS, k: 0.0} for k in OPTIONS},
 }
 MAIN = ("paper", "three options")
 ONE_OFF = tuple(c for c in CONFIGS if c not in MAIN)

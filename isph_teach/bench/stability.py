@@ -7,6 +7,10 @@ domain, no runaway speed, fewer than ``max_ppe_failures`` unconverged pressure s
 its kinetic energy never exceeds the case's energy scale
 ``E = rho * fluid area * U^2`` (U the scene's velocity scale, or sqrt(p_scale / rho)).
 Each row also carries the case's error against its exact or reference answer.
+
+The ``wall-impact`` case scans only the resolution, from 16 to 128 particles per column width,
+of the dam break that hits a wall (:mod:`isph_teach.scenes.wall_impact`'s set-up) to T = 8:
+the surge, the jet up the far wall, its fall and re-entry, where a runaway shows.
 """
 import csv
 import math
@@ -19,6 +23,16 @@ CASES = {
     "dambreak": dict(scene="dambreak", resolution=16, t_end=0.15,   # T = 2.8
                      error="front_vs_mps_max_abs_dZ"),
     "taylor-green": dict(scene="taylor-green", resolution=25, t_end=0.5, error="decay_error"),
+    # the dam break of isph_teach.scenes.wall_impact (2H x H column, H = 0.3 m, 5.366 H tank,
+    # 4 H high) to T = t sqrt(g/H) = 8, past the jet's fall and re-entry where the paper's
+    # scheme ran away: the resolution axis only (column width / dx), and without isph,
+    # whose pressure solves take ten times the iterations (an hour at 128)
+    "wall-impact": dict(scene="dambreak", resolution=16, t_end=8.0 * math.sqrt(0.3 / 9.81),
+                        error="volume_change",   # no reference answer: the volume error
+                        schemes=("delta-isph", "brookshaw-isph"),
+                        scans={"resolution": [16, 24, 32, 48, 64, 96, 128]},
+                        params=dict(column_width=0.6, aspect=0.5, tank_length=5.366 * 0.3,
+                                    tank_height=4.0 * 0.3)),
 }
 SCANS = {
     "cfl": [0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0],
@@ -44,12 +58,16 @@ def points(cases=None, schemes=SCHEMES, scans=None, full=False):
     for case in cases or CASES:
         c = CASES[case]
         for scheme in schemes:
-            for param, values in scans.items():
+            if scheme not in c.get("schemes", SCHEMES):
+                continue
+            for param, values in c.get("scans", scans).items():
                 if param in DELTA_ONLY and scheme != "delta-isph":
                     continue
                 for v in values:
                     pt = dict(case=case, scheme=scheme, parameter=param, value=v,
                               scene=c["scene"], resolution=c["resolution"], t_end=c["t_end"])
+                    if "params" in c:
+                        pt["params"] = dict(c["params"])
                     if param == "cfl":
                         pt["timestep"] = {"cfl": v}
                     elif param in ("delta", "alpha"):
@@ -60,8 +78,9 @@ def points(cases=None, schemes=SCHEMES, scans=None, full=False):
                     elif param == "resolution":
                         pt["resolution"] = v
                     elif param == "nu":
-                        pt["params"] = ({"Re": 0.0 if v == 0 else 1.0 / v}
-                                        if case == "taylor-green" else {"nu": v})
+                        pt.setdefault("params", {}).update(
+                            {"Re": 0.0 if v == 0 else 1.0 / v} if case == "taylor-green"
+                            else {"nu": v})
                     out.append(pt)
     return out
 

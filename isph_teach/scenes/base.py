@@ -217,12 +217,17 @@ class Scene(ABC):
         particles it changed (0 by default; summed into the run's ``scene_corrections``)."""
         return 0
 
+    # scheme name -> the options outside the paper the scene recommends for it; the entry
+    # "*" is for any scheme not named (a custom one); {}: the paper's scheme everywhere
+    TREATMENT = {}
+
     def recommended_treatment(self, scheme):
         """The options outside the paper (``wall_contact``, ``pair_separation``,
         ``volume_correction``) the scene recommends for the scheme named ``scheme`` when the
-        user leaves them unset: a dict of some of them (an option left out is off); {} by
-        default, the paper's scheme."""
-        return {}
+        user leaves them unset: a dict of some of them (an option left out is off), the
+        scene's ``TREATMENT[scheme]`` (else ``TREATMENT["*"]``, else {}, the paper's
+        scheme)."""
+        return dict(self.TREATMENT.get(scheme, self.TREATMENT.get("*", {})))
 
     def recommended_shifting(self):
         """Particle-shifting settings the scene recommends when the user leaves shifting

@@ -14,11 +14,13 @@ and, worse, round its top corner: the fixed wall particles that the jet leaves b
 like an expansion to D-{u*}, the pressure equation answers with suction (-8 kPa at
 H/dx = 16), and G+ pulls the jet down the outside of the tank until it passes an outer face
 (at resolution 32 one particle seems to have crawled on along the underside of the floor).
-delta-isph at resolution 32 to T = 8 completes with 11-16 particles removed (the count
-depends on the machine's rounding), some of them such crawlers, which the removal cannot tell
-from a leak through a wall. With the lid, a few particles hang from it instead, held by the
-same suction (G+ with a negative pressure attracts, walls included). Neither scheme has a
-free-surface condition that would let the jet separate from a wall.
+delta-isph as the paper gives it (``**PAPER_ONLY``) at resolution 32 to T = 8 completes with
+11-16 particles removed (the count depends on the machine's rounding), some of them such
+crawlers, which the removal cannot tell from a leak through a wall; with the options the scene
+recommends (:meth:`DamBreakScene.recommended_treatment`), 11, the first at t = 0.289 s. With
+the lid, a few particles hang from it instead, held by the same suction (G+ with a negative
+pressure attracts, walls included). Neither scheme has a free-surface condition that would
+let the jet separate from a wall.
 """
 import math
 
@@ -48,6 +50,30 @@ class DamBreakScene(Scene):
                     "(default: P1 on the far wall at y = 0.1 a)", kind="probes")
     gauges = Param(None, "m", "height gauges [[name, x], ...] (default: H1 at x = 2 a)",
                     kind="gauges")
+
+    # the options the scene recommends (Scene.recommended_treatment); measured in the
+    # stability scan's dam-break cases (data/bench/README.md)
+    TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
+                                "volume_correction": 0.02}}
+
+    def recommended_treatment(self, scheme):
+        """For delta-isph: the wall contact (0.75 dx), the pair separation (0.5 dx) and the
+        volume correction (beta = 0.02, per time); nothing for the other schemes.
+
+        Why: where the surge hits the far wall and climbs it as a jet, and where the jet
+        falls back, the paper's scheme (``**PAPER_ONLY``) lets particles into a wall (the
+        wall rows push only on a particle whose neighbours give it pressure) and lets pairs
+        form (two particles on one point get no kernel gradient from each other); delta-isph
+        then runs away at some resolutions and not at others (the wall-impact tank at column
+        width / dx 64, Martin & Moyce's at 48 and 96, to T = 8). With the three options it
+        completes at every resolution from 16 to 128 of both set-ups, and the surge front
+        moves closer to the MPS one (resolution 32: max |dZ| 0.019 against 0.030). The
+        water spreads less too (+0.6 % against +1.1 % at resolution 32, T = 8).
+        brookshaw-isph completes without them, and with the contact and the separation its
+        front is further from the MPS one (0.264 against 0.234) and its water spreads more
+        (+6.2 % against +5.2 %; resolution 32, T = 8), so it keeps the paper's treatment.
+        """
+        return super().recommended_treatment(scheme)
 
     def reference_value(self):
         return self.column_width

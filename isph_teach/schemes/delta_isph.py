@@ -16,7 +16,8 @@ Stansby & Laurence 2009) and the volume correction (``volume_correction``,
 :mod:`isph_teach.pressure.volume_correction`, after Asai et al. 2012). All three are off
 unless asked for or recommended by the scene (``Scene.recommended_treatment``): SPHERIC Test
 2 recommends all three for this scheme, in place of the mirror safeguard it used before
-(``Spheric2Scene.after_step``, now off by default); ``PAPER_ONLY`` gives the paper's scheme.
+(``Spheric2Scene.after_step``, now off by default), and so does the dam break, where without
+them this scheme runs away at some resolutions; ``PAPER_ONLY`` gives the paper's scheme.
 What they cost: the contact changes the velocity after the projection (a contacted
 particle's divergence is no longer the solved one), the separation moves particles without
 changing their velocity, and the volume correction adds a pressure that grows as 1/dt at a

@@ -1,8 +1,9 @@
 r"""Helpers of the lesson notebooks/10_walls_and_pairs: what the three wall and spray options
 of delta-isph do, and what each costs.
 
-The options (off unless asked for or recommended by the scene: SPHERIC Test 2 recommends
-them, ``Scene.recommended_treatment``; ``PAPER_ONLY`` switches them off, the paper's scheme):
+The options (off unless asked for or recommended by the scene: SPHERIC Test 2 and the dam
+break recommend them for delta-isph, ``Scene.recommended_treatment``; ``PAPER_ONLY`` switches
+them off, the paper's scheme):
 
 * ``wall_contact`` (:mod:`isph_teach.schemes.wall_contact`): no fluid particle ends a step
   closer than :math:`d_c` to a wall particle;

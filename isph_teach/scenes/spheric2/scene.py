@@ -68,8 +68,7 @@ class Spheric2Scene(Scene):
     # without the mirror, measured in data/spheric2/README.md
     TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
                                 "volume_correction": 0.02},
-                 "brookshaw-isph": {"wall_contact": 0.75, "pair_separation": 0.5},
-                 "isph": {"wall_contact": 0.75, "pair_separation": 0.5}}
+                 "*": {"wall_contact": 0.75, "pair_separation": 0.5}}
 
     def reference_value(self):
         return self.DEPTH
@@ -94,7 +93,7 @@ class Spheric2Scene(Scene):
         with the contact alone its fixed-step run at H/dx 32 (0.5 ms, ILU) stopped at 1.14 s
         with the pressure NaN, and with both it completes (data/spheric2/README.md).
         """
-        return dict(self.TREATMENT.get(scheme, self.TREATMENT["brookshaw-isph"]))
+        return super().recommended_treatment(scheme)
 
     def validate(self):
         if self.resolution < 6:
