@@ -44,6 +44,10 @@ def test_judge_the_three_verdicts_and_why():
     assert sl.judge(_row(error_value=math.nan))["verdict"] == sl.WRONG
     assert sl.judge(_row(case="dambreak", error_value=0.1, energy_ratio=0.2))["correct"]
     assert not sl.judge(_row(case="dambreak", error_value=0.2))["correct"]
+    # the wall impact's volume error is judged by its size: spread or shrunk by 3 % is wrong
+    for v, ok in ((0.01, True), (-0.01, True), (0.03, False), (-0.03, False)):
+        assert sl.judge(_row(case="wall-impact", error_value=v, energy_ratio=0.2))["correct"] \
+            is ok
 
 
 def test_the_committed_scan_holds_a_bounded_but_wrong_tank():

@@ -18,7 +18,12 @@ fluid nearly at rest. The thresholds are :data:`CORRECT`:
 * ``dambreak``: the surge front within 0.15 column widths of Koshizuka & Oka's MPS front
   (``front_vs_mps_max_abs_dZ``; the front runs out from Z = 1 to about 4 in that window);
 * ``taylor-green``: the peak speed within 5 % of the exact decay ``exp(-8 pi^2 nu t)``
-  (``decay_error``).
+  (``decay_error``);
+* ``wall-impact`` (the dam break against a wall, to T = 8, past the jet's re-entry): no
+  reference answer covers the whole run, so the volume the fluid fills, which no scheme
+  should change: ``|volume_change|`` below 2 %.
+
+An error is judged by its size, ``|error_value|``.
 
 The thresholds are a choice, stated so that it can be argued with; the point of the
 lesson is that *some* such test is needed, because the bounded test alone accepts runs
@@ -40,6 +45,7 @@ CORRECT = {
     "dambreak": {"error": 0.15,
                  "text": "surge front within 0.15 column widths of the MPS front"},
     "taylor-green": {"error": 0.05, "text": "peak speed within 5 % of the exact decay"},
+    "wall-impact": {"error": 0.02, "text": "volume within 2 % of the initial one"},
 }
 UNBOUNDED, WRONG, RIGHT = "unbounded", "bounded, not correct", "bounded and correct"
 VERDICTS = (UNBOUNDED, WRONG, RIGHT)
@@ -78,7 +84,7 @@ def judge(row, thresholds=None):
         return out
     why = []
     err = _number(row, "error_value")
-    if not err < limits["error"]:          # NaN fails too
+    if not abs(err) < limits["error"]:     # NaN fails too
         why.append(f"error {err:.3g} >= {limits['error']:g}")
     out["speed_failed"] = ("rms_speed" in limits
                            and not out["rms_speed_fraction"] < limits["rms_speed"])
@@ -92,7 +98,7 @@ def judge(row, thresholds=None):
 
 
 ERROR_KEYS = {"hydrostatic": "hydrostatic_error", "dambreak": "front_vs_mps_max_abs_dZ",
-              "taylor-green": "decay_error"}
+              "taylor-green": "decay_error", "wall-impact": "volume_change"}
 
 
 def rms_speed_series(result):
