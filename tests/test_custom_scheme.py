@@ -37,11 +37,23 @@ def test_the_new_scheme_is_not_isph_and_the_cli_knows_it(shifted, tmp_path):
         run("hydrostatic", "isph-shifted", resolution=8, t_end=0.02, delta=0.1)
 
 
-def test_a_new_scheme_gets_the_scenes_recommendation_for_any_scheme(shifted):
-    # spheric2 recommends the contact and the separation for a scheme it does not name
+def test_a_new_scheme_gets_the_recommendation_of_the_scheme_it_derives_from(shifted):
+    # spheric2 recommends the contact and the separation for a scheme it does not name; the
+    # dam break recommends its options to delta-isph, and so to a subclass of it
+    from dataclasses import dataclass
     from isph_teach import make_scene, make_scheme
-    s = make_scheme("isph-shifted").resolved(make_scene("spheric2", 8))
-    assert (s.wall_contact, s.pair_separation, s.volume_correction) == (0.75, 0.5, 0.0)
+    from isph_teach.schemes.delta_isph import DeltaISPH
+
+    @dataclass(frozen=True)
+    class DeltaVariant(DeltaISPH):
+        name = "delta-variant"
+    opts = lambda s: (s.wall_contact, s.pair_separation, s.volume_correction)   # noqa: E731
+    assert opts(make_scheme("isph-shifted").resolved(make_scene("spheric2", 8))) \
+        == (0.75, 0.5, 0.0)
+    assert DeltaVariant.lineage() == ("delta-variant", "delta-isph")
+    assert opts(DeltaVariant().resolved(make_scene("dambreak", 8))) == (0.75, 0.5, 0.02)
+    assert opts(make_scheme("isph-shifted").resolved(make_scene("dambreak", 8))) \
+        == (0.0, 0.0, 0.0)
 
 
 def test_unregistered_schemes_are_unknown():

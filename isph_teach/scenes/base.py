@@ -226,8 +226,12 @@ class Scene(ABC):
         ``volume_correction``) the scene recommends for the scheme named ``scheme`` when the
         user leaves them unset: a dict of some of them (an option left out is off), the
         scene's ``TREATMENT[scheme]`` (else ``TREATMENT["*"]``, else {}, the paper's
-        scheme)."""
-        return dict(self.TREATMENT.get(scheme, self.TREATMENT.get("*", {})))
+        scheme). ``scheme`` may also be a tuple of names, a scheme's own and its parents'
+        (``Scheme.lineage()``): the first one the scene names wins, so a subclass of
+        delta-isph gets delta-isph's options."""
+        names = (scheme,) if isinstance(scheme, str) else tuple(scheme)
+        key = next((n for n in names if n in self.TREATMENT), "*")
+        return dict(self.TREATMENT.get(key, {}))
 
     def recommended_shifting(self):
         """Particle-shifting settings the scene recommends when the user leaves shifting

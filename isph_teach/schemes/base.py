@@ -187,16 +187,24 @@ class Scheme(ABC):
         if not isinstance(self.solver, SolverSettings):
             raise TypeError(f"solver must be a SolverSettings, got {self.solver!r}")
 
+    @classmethod
+    def lineage(cls):
+        """The scheme's name, then those of the schemes it derives from, e.g.
+        ('delta-compact', 'delta-isph') for a subclass of delta-isph."""
+        return tuple(dict.fromkeys(c.__dict__["name"] for c in cls.__mro__
+                                   if isinstance(c.__dict__.get("name"), str)
+                                   and c.__dict__["name"]))
+
     def resolved(self, scene=None):
         """This scheme with every "default" (None) switch made explicit.
 
         Shifting left at None follows the scene's ``recommended_shifting()`` when it gives
         one, otherwise the scheme's default (``default_shifting``, A = 2, no velocity
         correction). ``volume_correction``, ``pair_separation`` and ``wall_contact`` left at
-        None follow the scene's ``recommended_treatment(name)``, otherwise 0 (off). Values
-        the user set are never overridden.
+        None follow the scene's ``recommended_treatment(self.lineage())``, otherwise 0
+        (off). Values the user set are never overridden.
         """
-        treatment = scene.recommended_treatment(self.name) if scene is not None else {}
+        treatment = scene.recommended_treatment(self.lineage()) if scene is not None else {}
         unset = {k: float(treatment.get(k, 0.0)) for k in TREATMENT
                  if getattr(self, k) is None}
         scheme = replace(self, **unset) if unset else self
