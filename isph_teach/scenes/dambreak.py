@@ -64,8 +64,10 @@ class DamBreakScene(Scene):
         falls back, the paper's scheme (``**PAPER_ONLY``) lets particles into a wall (the
         wall rows push only on a particle whose neighbours give it pressure) and lets pairs
         form (two particles on one point get no kernel gradient from each other); delta-isph
-        then runs away at some resolutions and not at others (the wall-impact tank at column
-        width / dx 64, Martin & Moyce's at 48 and 96, to T = 8). With the three options it
+        then runs away at some resolutions and not at others, and not at the same ones on
+        every machine: to T = 8, the wall-impact tank at column width / dx 64 ran away at
+        T = 6.7 on an AMD EPYC (5.8 on an Intel Xeon), Martin & Moyce's at 48 and 96 on the
+        Intel machine (at 48 it completes on the AMD one). With the three options it
         completes at every resolution from 16 to 128 of both set-ups, and the surge front
         moves closer to the MPS one (resolution 32: max |dZ| 0.019 against 0.030). The
         water spreads less too (+0.6 % against +1.1 % at resolution 32, T = 8).
