@@ -79,6 +79,9 @@ def test_stability_points_and_limits():
             for v, b in ((0.1, True), (0.5, True), (1.0, False), (2.0, False))]
     lim = stability.limits(rows)
     assert lim[0]["max_bounded_cfl"] == 0.5 and lim[0]["unbounded_cfl"] == [1.0, 2.0]
+    # a scheme a case does not run gets no entry for that case
+    rows.append(dict(case="w", scheme="t", parameter="resolution", value=16.0, bounded=True))
+    assert [(e["case"], e["scheme"]) for e in stability.limits(rows)] == [("c", "s"), ("w", "t")]
 
 
 def test_tradeoff_scores_each_spheric2_probe_and_its_pareto_front():

@@ -126,7 +126,7 @@ def limits(rows):
     smaller value was bounded too."""
     out = []
     for case in dict.fromkeys(r["case"] for r in rows):
-        for scheme in dict.fromkeys(r["scheme"] for r in rows):
+        for scheme in dict.fromkeys(r["scheme"] for r in rows if r["case"] == case):
             entry = {"case": case, "scheme": scheme}
             for param in SCANS:
                 pts = sorted((r["value"], r["bounded"]) for r in rows
@@ -220,7 +220,8 @@ def main(args):
     write_machine(args.out, machine)
     for e in lim:
         print(f"{e['case']:<13} {e['scheme']:<15} largest bounded CFL "
-              f"{e.get('max_bounded_cfl')}, delta {e.get('max_bounded_delta', '-')}")
+              f"{e.get('max_bounded_cfl', '-')}, delta {e.get('max_bounded_delta', '-')}, "
+              f"resolution {e.get('max_bounded_resolution', '-')}")
     os.remove(partial)
     print(f"wrote {os.path.join(args.out, 'stability.csv')} and stability.png")
     return 0
