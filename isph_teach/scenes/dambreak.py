@@ -51,8 +51,7 @@ class DamBreakScene(Scene):
     gauges = Param(None, "m", "height gauges [[name, x], ...] (default: H1 at x = 2 a)",
                     kind="gauges")
 
-    # the options the scene recommends (Scene.recommended_treatment); measured in the
-    # stability scan's dam-break cases (data/bench/README.md)
+    # the options the scene recommends (Scene.recommended_treatment)
     TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
                                 "volume_correction": 0.02}}
 
@@ -60,20 +59,17 @@ class DamBreakScene(Scene):
         """For delta-isph: the wall contact (0.75 dx), the pair separation (0.5 dx) and the
         volume correction (beta = 0.02, per time); nothing for the other schemes.
 
-        Why: where the surge hits the far wall and climbs it as a jet, and where the jet
-        falls back, the paper's scheme (``**PAPER_ONLY``) lets particles into a wall (the
-        wall rows push only on a particle whose neighbours give it pressure) and lets pairs
-        form (two particles on one point get no kernel gradient from each other); delta-isph
-        then runs away at some resolutions and not at others, and not at the same ones on
-        every machine: to T = 8, the wall-impact tank at column width / dx 64 ran away at
-        T = 6.7 on an AMD EPYC (5.8 on an Intel Xeon), Martin & Moyce's at 48 and 96 on the
-        Intel machine (at 48 it completes on the AMD one). With the three options it
-        completes at every resolution from 16 to 128 of both set-ups, and the surge front
-        moves closer to the MPS one (resolution 32: max |dZ| 0.019 against 0.030). The
-        water spreads less too (+0.6 % against +1.1 % at resolution 32, T = 8).
-        brookshaw-isph completes without them, and with the contact and the separation its
-        front is further from the MPS one (0.264 against 0.234) and its water spreads more
-        (+6.2 % against +5.2 %; resolution 32, T = 8), so it keeps the paper's treatment.
+        Why: where the surge hits the far wall and climbs it, and where the jet falls back,
+        the paper's scheme (``**PAPER_ONLY``) lets particles into a wall (the wall rows push
+        only on a particle whose neighbours give it pressure) and lets pairs form (two
+        particles on one point get no kernel gradient from each other), and delta-isph then
+        runs away late in some runs: at some resolutions, not the same ones on every machine.
+        With the three options the dam breaks of the stability scan complete at every
+        resolution, the surge front is closer to the MPS one and the water spreads less; at a
+        step far above the rule's they hold a run that is wrong (lesson 07), and at CFL 2 the
+        contact doubles the front error. brookshaw-isph completes without them, and its front
+        and volume are worse with them. The measurements: ``data/bench/README.md`` ("The dam
+        break: the recommended options").
         """
         return super().recommended_treatment(scheme)
 
