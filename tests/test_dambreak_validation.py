@@ -33,3 +33,19 @@ def test_front_tracks_koshizuka_oka_mps_at_coarse_resolution():
     cmp = front_comparison(T, Z, "koshizuka-oka-mps", t_max=2.8)
     assert len(cmp["T"]) >= 15
     assert np.max(np.abs(cmp["difference"])) < 0.1
+
+
+def test_the_default_holds_the_wall_impact_dam_break_to_T8():
+    """Issue 16, item 5: the dam break that hits a wall (2H x H column, 5.366 H tank), 64
+    particles per column width, to T = 8. delta-isph's default (the three options the scene
+    recommends) completes with the water's volume within 2 % and no fluid pair closer than
+    0.1 dx; the paper's scheme (PAPER_ONLY) ran away here at T = 6.7 on one machine and at
+    5.8 on another (data/bench/README.md), which a test cannot pin."""
+    from isph_teach.scenes.wall_impact import time_scale, wall_impact_scene
+    scene = wall_impact_scene(32)
+    r = run(scene, "delta-isph", t_end=8.0 / time_scale(scene))
+    s = r.summary()
+    assert (r.scheme.wall_contact, r.scheme.pair_separation, r.scheme.volume_correction) \
+        == (0.75, 0.5, 0.02)
+    assert s["status"] == "completed" and s["resolution"] == 64
+    assert abs(s["volume_change"]) < 0.02 and s["min_fluid_distance_dx"] > 0.1
