@@ -268,7 +268,8 @@ def test_the_wall_safeguard_is_a_switch_and_off_by_default():
 
 def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_them(tmp_path):
     """spheric2's default: wall contact 0.75 dx and pair separation 0.5 dx for every scheme,
-    the volume correction (beta 0.02) for delta-isph; an option the user sets wins;
+    the volume correction (beta 0.02) for delta-isph and brookshaw-isph; an option the user
+    sets wins;
     PAPER_ONLY is the paper's scheme; the hydrostatic tank recommends nothing, the dam break
     the three options for delta-isph only. The CLI's default
     reaches parameters.json."""
@@ -277,7 +278,7 @@ def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_th
     opts = lambda s: (s.wall_contact, s.pair_separation, s.volume_correction)
     assert opts(make_scheme("delta-isph").resolved(sc)) == (0.75, 0.5, 0.02)
     assert opts(make_scheme("isph").resolved(sc)) == (0.75, 0.5, 0.0)
-    assert opts(make_scheme("brookshaw-isph").resolved(sc)) == (0.75, 0.5, 0.0)
+    assert opts(make_scheme("brookshaw-isph").resolved(sc)) == (0.75, 0.5, 0.02)
     assert opts(make_scheme("delta-isph", pair_separation=0.0).resolved(sc)) == (0.75, 0.0, 0.02)
     assert opts(make_scheme("delta-isph", **PAPER_ONLY).resolved(sc)) == (0.0, 0.0, 0.0)
     assert opts(make_scheme("delta-isph").resolved(make_scene("hydrostatic", 16))) \

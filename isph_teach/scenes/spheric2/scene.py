@@ -68,6 +68,8 @@ class Spheric2Scene(Scene):
     # without the mirror, measured in data/spheric2/README.md
     TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
                                 "volume_correction": 0.02},
+                 "brookshaw-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
+                                    "volume_correction": 0.02},
                  "*": {"wall_contact": 0.75, "pair_separation": 0.5}}
 
     def reference_value(self):
@@ -75,17 +77,18 @@ class Spheric2Scene(Scene):
 
     def recommended_treatment(self, scheme):
         """The wall contact (0.75 dx) and the pair separation (0.5 dx) for every scheme, and
-        the volume correction (beta = 0.02, per time) for delta-isph.
+        the volume correction (beta = 0.02, per time) for delta-isph and brookshaw-isph.
 
         Why: the jet that overtops the box lands as a sheet one or two particles thick, all
         free surface (p = 0), so the wall particles get no pressure to stop it and
         particles enter the floor (``wall_contact``); in the splash particles pair up, and two
         particles on one point get no kernel gradient from each other (``pair_separation``);
-        and delta-isph's water spreads by 3-4 % over 6 s at H/dx 32 without the correction.
+        and the water of delta-isph and brookshaw-isph spreads without the correction
+        (delta-isph by 3-4 % over 6 s at H/dx 32, brookshaw-isph by 8 % at 64).
         Without them (``wall_contact=0, pair_separation=0, volume_correction=0``, the
         paper's scheme) delta-isph runs away after the impact unless the mirror
         (``wall_safeguard=on``) puts the particles back. The volume correction is left off
-        for isph and brookshaw-isph: it has not been measured with them here. For isph the
+        for isph: it has not been measured with it here. For isph the
         separation has a price: at H/dx 16 its spatial pressure noise spiked to 6.6e4 rho g H
         at one step after the impact (1.3 with the contact alone, as with the mirror): a
         droplet of four spray particles, alone over the box and held 0.48 dx apart by the
