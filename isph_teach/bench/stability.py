@@ -16,6 +16,9 @@ import csv
 import math
 import os
 
+from ..scenes.dambreak import DamBreakScene
+from ..scenes.wall_impact import HEIGHT, tank_geometry
+
 CASES = {
     # scene, base resolution, t_end, the error metric in summary.json, viscosity key
     "hydrostatic": dict(scene="hydrostatic", resolution=16, t_end=1.0,
@@ -23,16 +26,16 @@ CASES = {
     "dambreak": dict(scene="dambreak", resolution=16, t_end=0.15,   # T = 2.8
                      error="front_vs_mps_max_abs_dZ"),
     "taylor-green": dict(scene="taylor-green", resolution=25, t_end=0.5, error="decay_error"),
-    # the dam break of isph_teach.scenes.wall_impact (2H x H column, H = 0.3 m, 5.366 H tank,
-    # 4 H high) to T = t sqrt(g/H) = 8, past the jet's fall and re-entry where the paper's
-    # scheme ran away: the resolution axis only (column width / dx), and without isph,
-    # whose pressure solves take ten times the iterations (an hour at 128)
-    "wall-impact": dict(scene="dambreak", resolution=16, t_end=8.0 * math.sqrt(0.3 / 9.81),
+    # the dam break of isph_teach.scenes.wall_impact (its tank, without its probes) to
+    # T = t sqrt(g/H) = 8, past the jet's fall and re-entry where the paper's scheme ran
+    # away: the resolution axis only (column width / dx), and without isph, whose pressure
+    # solves take ten times the iterations (an hour at 128)
+    "wall-impact": dict(scene="dambreak", resolution=16,
+                        t_end=8.0 * math.sqrt(HEIGHT / DamBreakScene.g.default),
                         error="volume_change",   # no reference answer: the volume error
                         schemes=("delta-isph", "brookshaw-isph"),
                         scans={"resolution": [16, 24, 32, 48, 64, 96, 128]},
-                        params=dict(column_width=0.6, aspect=0.5, tank_length=5.366 * 0.3,
-                                    tank_height=4.0 * 0.3)),
+                        params=tank_geometry()),
 }
 SCANS = {
     "cfl": [0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0],

@@ -37,6 +37,7 @@ import numpy as np
 
 from .dambreak import DamBreakScene
 
+HEIGHT = 0.3             # column height H [m] of the set-up (Colagrossi & Landrini: 0.6 m)
 TANK_LENGTH = 5.366      # in H
 TANK_HEIGHT = 4.0        # in H: only the run-up jet's tip reaches the lid
 PROBE_HEIGHT = 0.2       # in H
@@ -49,7 +50,15 @@ PLATEAU = (4.0, 5.0)     # T window of the plateau (after the impact, before the
 PANEL = (0.1, 0.3)       # in H: the wall panel around the 0.2 H probe
 
 
-def wall_impact_scene(h_over_dx, height=0.3, **params):
+def tank_geometry(height=HEIGHT):
+    """The dam-break scene parameters of this set-up's column and tank for a column
+    ``height`` H [m]: a 2H x H column in a tank 5.366 H long, its lid at 4 H."""
+    H = float(height)
+    return dict(column_width=2.0 * H, aspect=0.5, tank_length=TANK_LENGTH * H,
+                tank_height=TANK_HEIGHT * H)
+
+
+def wall_impact_scene(h_over_dx, height=HEIGHT, **params):
     """The dam-break scene of this set-up at ``h_over_dx`` particles per column height
     ``height`` [m]; ``params`` override the scene's other parameters (e.g. ``nu``)."""
     if isinstance(h_over_dx, bool) or not (isinstance(h_over_dx, numbers.Real)
@@ -61,8 +70,7 @@ def wall_impact_scene(h_over_dx, height=0.3, **params):
     H = float(height)
     panel = [[f"panel_{k:02d}", TANK_LENGTH * H, y * H]
              for k, y in enumerate(panel_heights(h_over_dx))]
-    geometry = dict(column_width=2.0 * H, aspect=0.5, tank_length=TANK_LENGTH * H,
-                    tank_height=TANK_HEIGHT * H,
+    geometry = dict(tank_geometry(H),
                     probes=[["wall", TANK_LENGTH * H, PROBE_HEIGHT * H],
                             ["low", TANK_LENGTH * H, LOW_PROBE_HEIGHT * H]] + panel)
     clash = sorted(set(geometry) & set(params))
