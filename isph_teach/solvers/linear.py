@@ -196,19 +196,21 @@ def solve_linear(A, b, x0=None, settings=SolverSettings(), symmetric=False, mean
             # in anyway (GMRES would need the same preconditioner); without, the error
             if settings.fallback != "gmres" or isinstance(A, _GaugedOperator):
                 raise
-            return _direct(A, b, bnorm, settings, f"{method}(ilu not built)+direct")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", spla.MatrixRankWarning)   # reported unconverged
+                return _direct(A, b, bnorm, settings, f"{method}(ilu not built)+direct")
     if not info.converged and method.endswith("bicgstab") and settings.fallback == "gmres":
         x, info = _fallback(A, b, x0, settings, bnorm, x, info, aggregates)
     return x, info
 
 
 def _direct(A, b, bnorm, settings, label):
-    """Sparse LU, converged if its residual is within ten times rtol (and finite)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", spla.MatrixRankWarning)   # reported as unconverged
-        x = spla.spsolve(A.tocsc(), b)
+    """Sparse LU, converged if its residual is within ten times rtol (and finite): the last
+    step of a fallback."""
+    x = spla.spsolve(A.tocsc(), b)
     r = float(np.linalg.norm(b - A @ x)) / bnorm
-    return x, SolveInfo(label, "none", 1, r, bool(np.isfinite(r) and r <= 10.0 * settings.rtol), [r])
+    ok = bool(np.isfinite(r) and r <= 10.0 * settings.rtol)
+    return x, SolveInfo(label, "none", 1, r, ok, [r])
 
 
 def _fallback(A, b, x0, settings, bnorm, x, info, aggregates):
@@ -221,11 +223,7 @@ def _fallback(A, b, x0, settings, bnorm, x, info, aggregates):
     steps.append((x2, info2))
     label = info.method + "+gmres"
     if not info2.converged and A.shape[0] <= 200_000 and not isinstance(A, _GaugedOperator):
-        x3 = spla.spsolve(A.tocsc(), b)
-        r3 = float(np.linalg.norm(b - A @ x3)) / bnorm
-        steps.append((x3, SolveInfo("direct", "none", 1, r3,
-                                    bool(np.isfinite(r3) and r3 <= 10.0 * settings.rtol),
-                                    [r3])))
+        steps.append(_direct(A, b, bnorm, settings, "direct"))
         label += "+direct"
     x_best, best = min(steps, key=lambda s: s[1].residual if np.isfinite(s[1].residual)
                        else np.inf)
