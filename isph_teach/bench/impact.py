@@ -28,9 +28,11 @@ import time
 
 import numpy as np
 
+from ..schemes.base import PAPER_ONLY
+
 OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
 CONFIGS = {
-    "paper": {k: 0.0 for k in OPTIONS},      # every option off, whatever a scene recommends
+    "paper": dict(PAPER_ONLY),      # every option off, whatever a scene recommends
     "three options": OPTIONS,
     # one option off (0, not left out: a left-out option follows the scene's recommendation)
     **{f"no {k.replace('_', ' ')}": {**OPTIONS, k: 0.0} for k in OPTIONS},
