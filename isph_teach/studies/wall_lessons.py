@@ -26,11 +26,12 @@ Here:
   next to the wall varies from particle to particle.
 """
 import csv
-import json
 import math
 import os
 
 import numpy as np
+
+from .spheric2_tables import load
 
 OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)   # = bench.impact's
 
@@ -93,12 +94,8 @@ def outcome(summary):
 def committed_outcomes(data_dir):
     """{label: row} of :func:`outcome` for the committed H/dx 64 runs (``COMMITTED_64``)
     under ``data_dir`` (the repository's ``data/spheric2``)."""
-    rows = {}
-    for label, folder in COMMITTED_64:
-        path = os.path.join(data_dir, folder, "summary.json")
-        with open(path) as fh:
-            rows[label] = outcome(json.load(fh))
-    return rows
+    return {label: outcome(load(os.path.join(data_dir, folder)))
+            for label, folder in COMMITTED_64}
 
 
 def outcome_table(rows):
