@@ -269,10 +269,9 @@ def test_the_wall_safeguard_is_a_switch_and_off_by_default():
 def test_the_scene_recommends_the_options_that_hold_it_and_the_user_overrides_them(tmp_path):
     """spheric2's default: wall contact 0.75 dx and pair separation 0.5 dx for every scheme,
     the volume correction (beta 0.02) for delta-isph and brookshaw-isph; an option the user
-    sets wins;
-    PAPER_ONLY is the paper's scheme; the hydrostatic tank recommends nothing, the dam break
-    the three options for delta-isph only. The CLI's default
-    reaches parameters.json."""
+    sets wins; PAPER_ONLY is the paper's scheme; the hydrostatic tank recommends nothing, the
+    dam break the three options for delta-isph only. The CLI's default reaches
+    parameters.json."""
     from isph_teach import PAPER_ONLY, make_scheme
     sc = make_scene("spheric2", 16)
     opts = lambda s: (s.wall_contact, s.pair_separation, s.volume_correction)
