@@ -18,7 +18,10 @@ committed results in ``data/bench/`` are refreshed only with ``--out data/bench`
   refuses to report from busy cores (:mod:`.peer`);
 * ``impact`` — the pressure on the far wall of a dam break at impact (suction, first peak,
   plateau) over resolution, for delta-isph as the paper gives it and with its three scheme
-  options (:mod:`.impact`).
+  options (:mod:`.impact`);
+* ``matrix-free`` — one product with the assembled pressure matrix against its matrix-free
+  application over the neighbour pairs, and what a step of each costs with the assembly
+  (CSV only, :mod:`.matrix_free`).
 
 Runs go through :func:`.sweep.sweep`, which accepts any ``concurrent.futures.Executor``.
 """

@@ -3,7 +3,7 @@ import argparse
 import os
 import sys
 
-SUITES = ("stability", "cost", "ppe", "tradeoff", "peer", "impact")
+SUITES = ("stability", "cost", "ppe", "tradeoff", "peer", "impact", "matrix-free")
 
 
 def build_parser():
@@ -61,6 +61,9 @@ def main(argv=None):
     if args.suite == "impact":
         from . import impact
         return impact.main(args)
+    if args.suite == "matrix-free":
+        from . import matrix_free
+        return matrix_free.main(args)
     if args.suite == "ppe":
         from . import ppe
         return ppe.main(args)

@@ -164,12 +164,15 @@ def initial_guess(p, dt, workspace):
     return p + (dt / dt_prev) * (p - prev)
 
 
-def build_pressure_system(state, model, scheme, dt):
+def build_pressure_system(state, model, scheme, dt, with_pairs=False):
     """The pressure system one step of ``scheme`` would solve from ``state`` (left
     unchanged): a :class:`~isph_teach.pressure.system.PressureSystem`. For studying the
     solvers on a given particle configuration (``isph-teach bench ppe``); it carries the
-    two-level aggregates whatever the scheme's own preconditioner."""
-    return _predict(state.copy(), model, scheme.resolved(), dt, aggregates=True)["system"]
+    two-level aggregates whatever the scheme's own preconditioner. ``with_pairs``: return
+    (system, neighbour pairs at r*, the predicted state) instead."""
+    moved = state.copy()
+    pr = _predict(moved, model, scheme.resolved(), dt, aggregates=True)
+    return (pr["system"], pr["pairs"], moved) if with_pairs else pr["system"]
 
 
 def advance(state, model, scheme, dt, phases=None, workspace=None):
