@@ -34,3 +34,13 @@ def test_the_quick_suite_writes_its_table(tmp_path):
     for r in rows:
         assert float(r["max_relative_difference"]) < 1e-12
         assert float(r["csr_ms_per_step"]) > 0 and float(r["matrix_free_ms_per_step"]) > 0
+
+
+def test_the_whole_product_is_the_matrix_product():
+    system, pairs, moved, eq = mf.dam_break_system(16)
+    p = np.random.default_rng(5).standard_normal(pairs.n)
+    exact = system.A @ np.where(system.fixed, 0.0, p)
+    got = mf.product(system, pairs, moved, eq.delta, p)
+    assert np.max(np.abs(got - exact)) < 1e-12 * np.max(np.abs(exact))
+    assembled, free = mf.bytes_per_product(system, pairs, moved)
+    assert assembled == 12 * system.A.nnz and free > assembled

@@ -118,6 +118,29 @@ def apply(pairs, weights, is_fluid, delta, solved_rows, p, out, scratch):
     return out
 
 
+def product(system, pairs, state, delta, p):
+    """A p for the whole ``system`` (built with ``build_pressure_system(...,
+    with_pairs=True)``, which also gives ``pairs`` and the predicted ``state``): the solved
+    rows matrix-free (:func:`apply`), the others (wall and identity rows) from the matrix.
+    ``p`` is read as zero where p is fixed. For lessons and tests; the suite times the parts."""
+    rows = solved_rows(system, pairs, state.is_fluid)
+    n = pairs.n
+    q = np.where(system.fixed, 0.0, np.asarray(p, np.float64))
+    out = system.A @ q
+    apply(pairs, setup(pairs, state.vol, delta, rows), state.is_fluid, delta, rows, q, out,
+          [np.empty(3 * n), np.empty(2 * n)])
+    return out
+
+
+def bytes_per_product(system, pairs, state):
+    """(assembled, matrix-free): the bytes one product reads, counted as the module
+    docstring does (12 an entry; 36 a pair in the first pass and 52 a pair of a solved row
+    in the second), vectors and row pointers left out."""
+    rows = solved_rows(system, pairs, state.is_fluid)
+    second = int(np.diff(pairs.start)[rows].sum())
+    return 12 * system.A.nnz, 36 * pairs.n_pairs + 52 * second
+
+
 def dam_break_system(resolution=RESOLUTION, scheme="delta-isph"):
     """(system, pairs at r*, predicted state, pressure equation) of the first step of the
     dam break at ``resolution`` with ``scheme`` and its default options."""
