@@ -117,6 +117,28 @@ def test_the_one_option_off_runs_switch_off_each_option_once():
     assert {p["h_over_dx"] for p in points(quick=True, one_off=True)} == {8}
 
 
+def test_the_realisations_reach_the_run():
+    # the same configuration under another CFL number or PPE tolerance is another run
+    from isph_teach.bench.impact import MAIN, REALISATIONS
+    real = points(realisations=True)
+    assert len(real) == len(MAIN) * 2 * len(REALISATIONS)
+    assert {p["h_over_dx"] for p in real} == {40, 80}
+    rows = {v: impact_point(dict(config="three options", variant=v, h_over_dx=8,
+                                 t_end_T=0.5))
+            for v in ("default", "cfl 0.32", "rtol 1e-10")}
+    assert all(r["status"] == "completed" for r in rows.values()), rows
+    assert rows["cfl 0.32"]["steps"] < rows["default"]["steps"]
+    v = {k: r["volume_change"] for k, r in rows.items()}
+    assert v["rtol 1e-10"] != v["default"] and abs(v["rtol 1e-10"] - v["default"]) < 1e-3
+
+
+def test_one_option_off_and_realisations_are_refused_together(tmp_path, capsys):
+    from isph_teach.bench.__main__ import main
+    assert main(["impact", "--one-option-off", "--realisations", "--quick", "--out",
+                 str(tmp_path)]) == 2
+    assert "--realisations" in capsys.readouterr().err
+
+
 def test_the_panel_is_points_at_most_dx_apart_from_0_1_to_0_3_H():
     from isph_teach.scenes.wall_impact import PANEL, panel_heights
     for n in (4, 7.5, 16, 40, 80):

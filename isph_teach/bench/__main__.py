@@ -23,6 +23,10 @@ def build_parser():
     p.add_argument("--only", nargs="+", help="stability: only these scanned parameters")
     p.add_argument("--one-option-off", action="store_true",
                    help="impact: the three options with one switched off, at H/dx 40 and 80")
+    p.add_argument("--realisations", action="store_true",
+                   help="impact: the two main configurations at H/dx 40 and 80 under tighter "
+                   "PPE tolerances and other CFL numbers, to T = 4.2 (how much a reading "
+                   "depends on the run)")
     p.add_argument("--setup-peer", action="store_true",
                    help="peer: make the PySPH 1.0b2 environment (.peer-venv) if missing")
     p.add_argument("--peer-venv", help="peer: the PySPH environment (default <repo>/.peer-venv)")

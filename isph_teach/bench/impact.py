@@ -13,6 +13,12 @@ With ``--one-option-off`` (``points(one_off=True)``) it runs instead the three o
 one of them off (``no wall contact``, ``no pair separation``, ``no volume correction``)
 at H/dx 40 and 80: which option the impact suction comes from.
 
+With ``--realisations`` (``points(realisations=True)``) it runs the two configurations at
+H/dx 40 and 80 to T = 4.2 under each variant of ``REALISATIONS``: the default, PPE tolerances
+of 1e-9 and 1e-10 (tighter than the default 1e-8) and CFL numbers 0.28 and 0.32 (beside 0.3).
+Each is as valid a run as the default; the spread of a reading over them says how much it
+depends on the particular run rather than on the method.
+
 For each run, the probe metrics of :func:`isph_teach.scenes.wall_impact.impact_metrics`
 (arrival, suction, first peak, plateau, in rho g H; ``low_*``: the same of the probe at
 0.05 H; ``panel_*``: of the wall panel from 0.1 to 0.3 H) and the run's status, volume
@@ -24,6 +30,7 @@ made.
 """
 import math
 import os
+import sys
 import time
 
 import numpy as np
@@ -38,18 +45,30 @@ CONFIGS = {
     **{f"no {k.replace('_', ' ')}": {**OPTIONS, k: 0.0} for k in OPTIONS},
 }
 MAIN = ("paper", "three options")
+# other realisations of the same runs (--realisations): a tighter PPE tolerance or a slightly
+# different CFL number, each as valid as the default; what moves between them is how much a
+# reading depends on the particular run
+REALISATIONS = {
+    "default": {},
+    "rtol 1e-9": dict(rtol=1e-9),
+    "rtol 1e-10": dict(rtol=1e-10),
+    "cfl 0.28": dict(cfl=0.28),
+    "cfl 0.32": dict(cfl=0.32),
+}
+REALISATION_H_OVER_DX = (40, 80)
+REALISATION_T_END = 4.2        # past the suction window (1.5 after arrival at T = 2.4-2.5)
 ONE_OFF = tuple(c for c in CONFIGS if c not in MAIN)
 H_OVER_DX = (16, 40, 80)
 ONE_OFF_H_OVER_DX = (40, 80)
 T_END = 6.0
 SERIES_STEP = 0.02
-COLUMNS = ("config", "h_over_dx", "status", "arrival_T", "suction", "suction_T", "first_peak",
+COLUMNS = ("config", "variant", "h_over_dx", "status", "arrival_T", "suction", "suction_T", "first_peak",
            "first_peak_T", "plateau", "peak_over_plateau", "volume_change",
            "min_fluid_distance_dx", "jet_top_H", "lid_particles", "lid_T", "wall_contacts",
            "particles_separated", "steps", "n_fluid", "elapsed_seconds", "error")
 LOW_COLUMNS = ("suction", "first_peak", "first_peak_T", "plateau", "peak_over_plateau")
-COLUMNS = (COLUMNS[:10] + tuple(f"low_{k}" for k in LOW_COLUMNS)
-           + tuple(f"panel_{k}" for k in LOW_COLUMNS) + COLUMNS[10:])
+COLUMNS = (COLUMNS[:11] + tuple(f"low_{k}" for k in LOW_COLUMNS)
+           + tuple(f"panel_{k}" for k in LOW_COLUMNS) + COLUMNS[11:])
 PROBES = (("wall", "", "y = 0.2 H"), ("low", "low_", "y = 0.05 H"),
           ("panel", "panel_", "panel 0.1-0.3 H"))
 
@@ -71,12 +90,36 @@ def jet_and_lid(snapshots, scene):
     return dict(jet_top_H=highest / H, lid_particles=most, lid_T=first)
 
 
-def points(quick=False, one_off=False):
-    """The suite's runs: ``MAIN`` at ``H_OVER_DX``, or with ``one_off`` the ``ONE_OFF``
-    configurations at ``ONE_OFF_H_OVER_DX``; ``quick``: at H/dx 8 to T = 3."""
-    configs, res = (ONE_OFF, ONE_OFF_H_OVER_DX) if one_off else (MAIN, H_OVER_DX)
-    res, t_end = ((8,), 3.0) if quick else (res, T_END)
-    return [dict(config=c, h_over_dx=r, t_end_T=t_end) for c in configs for r in res]
+def points(quick=False, one_off=False, realisations=False):
+    """The suite's runs: ``MAIN`` at ``H_OVER_DX``; with ``one_off`` the ``ONE_OFF``
+    configurations at ``ONE_OFF_H_OVER_DX``; with ``realisations`` ``MAIN`` under every
+    ``REALISATIONS`` variant at ``REALISATION_H_OVER_DX`` to ``REALISATION_T_END``;
+    ``quick``: at H/dx 8 to T = 3."""
+    variants, t_end = ("default",), T_END
+    if one_off:
+        configs, res = ONE_OFF, ONE_OFF_H_OVER_DX
+    elif realisations:
+        configs, res, variants, t_end = (MAIN, REALISATION_H_OVER_DX, tuple(REALISATIONS),
+                                         REALISATION_T_END)
+    else:
+        configs, res = MAIN, H_OVER_DX
+    if quick:
+        res, t_end = (8,), 3.0
+    return [dict(config=c, variant=v, h_over_dx=r, t_end_T=t_end)
+            for c in configs for r in res for v in variants]
+
+
+def _variant_options(name):
+    """run() options of a ``REALISATIONS`` variant."""
+    from ..schemes import TimeStepRule
+    from ..solvers.linear import SolverSettings
+    v = REALISATIONS[name]
+    out = {}
+    if "rtol" in v:
+        out["solver"] = SolverSettings(rtol=v["rtol"])
+    if "cfl" in v:
+        out["timestep"] = TimeStepRule(cfl=v["cfl"])
+    return out
 
 
 def impact_point(point):
@@ -94,7 +137,8 @@ def impact_point(point):
         status = "completed"
         try:
             result = run(scene, "delta-isph", t_end=t_end, snapshot_every=t_end / 60,
-                         **CONFIGS[point["config"]])
+                         **CONFIGS[point["config"]],
+                         **_variant_options(point.get("variant", "default")))
         except SimulationError as exc:
             result, status = exc.result, "failed"
             row["error"] = str(exc).splitlines()[0]
@@ -128,7 +172,9 @@ def plot(rows, path):
             for r in rows:
                 if r["config"] != config or key not in r:
                     continue
-                ax.plot(*r[key], lw=1, label=f"H/dx {r['h_over_dx']:g} ({r['status']})")
+                variant = "" if r.get("variant", "default") == "default" else f", {r['variant']}"
+                ax.plot(*r[key], lw=1,
+                        label=f"H/dx {r['h_over_dx']:g}{variant} ({r['status']})")
             ax.axhline(0.0, color="k", lw=0.5)
             ax.axhline(-0.05, color="k", lw=0.5, ls=":")
             ax.set_title(f"delta-isph, {config}: wall at {where}", fontsize=9)
@@ -146,15 +192,21 @@ def main(args):
     from .machine import describe
     from .results import header, write_csv, write_machine
     from .sweep import sweep
+    if args.one_option_off and args.realisations:
+        print("isph-teach bench impact: error: --one-option-off and --realisations are two "
+              "different suites; give one", file=sys.stderr)
+        return 2
     os.makedirs(args.out, exist_ok=True)
     machine = describe()     # before the runs: the code they ran
 
     def progress(i, n, row):
-        print(f"[{i}/{n}] {row['config']} H/dx {row['h_over_dx']:g}: {row.get('status')}"
+        print(f"[{i}/{n}] {row['config']} ({row['variant']}) H/dx {row['h_over_dx']:g}: "
+              f"{row.get('status')}"
               + (f", suction {row['suction']:.3f}, first peak {row['first_peak']:.3f}, "
                  f"plateau {row['plateau']:.3f}" if row.get("status") != "error" else
                  f" ({row.get('error')})"), flush=True)
-    rows = sweep(points(quick=args.quick, one_off=args.one_option_off),
+    rows = sweep(points(quick=args.quick, one_off=args.one_option_off,
+                        realisations=args.realisations),
                  max_workers=args.workers, progress=progress,
                  worker=impact_point)
     lines = header("wall-impact suite", machine, args.argv,
@@ -162,12 +214,14 @@ def main(args):
                    f"rho g H; probes on the far wall at y = 0.2 H, (low_*) 0.05 H and "
                    f"(panel_*) the mean over 0.1-0.3 H")
     path = write_csv(os.path.join(args.out, "impact.csv"), COLUMNS, rows, lines)
-    series = [dict(config=r["config"], h_over_dx=r["h_over_dx"], T=t, P_smoothed=p,
+    series = [dict(config=r["config"], variant=r["variant"], h_over_dx=r["h_over_dx"], T=t,
+                   P_smoothed=p,
                    low_P_smoothed=q, panel_P_smoothed=w)
               for r in rows if "series" in r
               for t, p, q, w in zip(*r["series"], r["low_series"][1], r["panel_series"][1])]
     write_csv(os.path.join(args.out, "impact_series.csv"),
-              ("config", "h_over_dx", "T", "P_smoothed", "low_P_smoothed", "panel_P_smoothed"),
+              ("config", "variant", "h_over_dx", "T", "P_smoothed", "low_P_smoothed",
+               "panel_P_smoothed"),
               series, lines)
     plot(rows, os.path.join(args.out, "impact.png"))
     write_machine(args.out, machine)
