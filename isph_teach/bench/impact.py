@@ -62,8 +62,8 @@ H_OVER_DX = (16, 40, 80)
 ONE_OFF_H_OVER_DX = (40, 80)
 T_END = 6.0
 SERIES_STEP = 0.02
-COLUMNS = ("config", "variant", "h_over_dx", "status", "arrival_T", "suction", "suction_T", "first_peak",
-           "first_peak_T", "plateau", "peak_over_plateau", "volume_change",
+COLUMNS = ("config", "variant", "h_over_dx", "status", "arrival_T", "suction", "suction_T",
+           "first_peak", "first_peak_T", "plateau", "peak_over_plateau", "volume_change",
            "min_fluid_distance_dx", "jet_top_H", "lid_particles", "lid_T", "wall_contacts",
            "particles_separated", "steps", "n_fluid", "elapsed_seconds", "error")
 LOW_COLUMNS = ("suction", "first_peak", "first_peak_T", "plateau", "peak_over_plateau")

@@ -1,14 +1,16 @@
 r"""Matrix-free product against the assembled one: what a PPE iteration costs either way.
 
-The Krylov solvers multiply by the assembled D-G+ system (:mod:`isph_teach.pressure.assembly`;
-at the H/dx 64 dam break 41 entries a row on average, 67 in a fluid row). The alternative, never assembling it,
-applies the same operator to a vector in two passes over the neighbour pairs. With
+The Krylov solvers multiply by the assembled D-G+ system
+(:mod:`isph_teach.pressure.assembly`; at the H/dx 64 dam break 41 entries a row on average,
+67 in a fluid row). The alternative, never assembling it, applies the same operator to a
+vector in two passes over the neighbour pairs. With
 :math:`\mathbf w_{kl} = \omega_l \nabla W_{kl}`, :math:`\mathbf C_k = \sum_l \mathbf w_{kl}`,
 :math:`m_k` the fluid mask and :math:`\mathbf s_k = \sum_l \mathbf w_{kl}\, p_l`:
 
 1. per particle k: :math:`G^+\{p\}_k = \mathbf s_k + \mathbf C_k p_k`,
    :math:`G^-\{p\}_k = \mathbf s_k - \mathbf C_k p_k`, then
-   :math:`\mathbf v_k = m_k G^+_k - \delta G^-_k` and :math:`\mathbf u_k = m_k G^+_k + \delta G^-_k`;
+   :math:`\mathbf v_k = m_k G^+_k - \delta G^-_k` and
+   :math:`\mathbf u_k = m_k G^+_k + \delta G^-_k`;
 2. per solved row i:
 
    .. math:: (A p)_i = -\Bigl[\sum_k \bigl(\mathbf w_{ik}\cdot\mathbf v_k
@@ -48,7 +50,6 @@ RESOLUTION = 64      # the cost suite's largest dam break (issue 17's case)
 def _first_pass(start, nbr, w3, cx, cy, m, delta, p, vp, u2):
     """v_k and p_k interleaved in ``vp`` (3 a particle), u_k in ``u2`` (2 a particle), for
     every particle (module docstring)."""
-    n = len(start) - 1
     blocks = work_blocks(start, BLOCKS)
     for b in prange(len(blocks) - 1):
         for k in range(blocks[b], blocks[b + 1]):
@@ -272,10 +273,10 @@ def main(args):
               flush=True)
     lines = header("matrix-free suite", machine, args.argv,
                    f"first system of the delta-isph dam break at resolution {res}; "
-                   f"products_per_step from the cost suite's run of it; minimum of repeated timings, "
-                   f"thread counts interleaved over rounds; per "
-                   f"step = assembly (or the matrix-free set-up) + products_per_step "
-                   f"products; load average before {load:.2f}")
+                   f"products_per_step from the cost suite's run of it; minimum of repeated "
+                   f"timings, thread counts interleaved over rounds; per step = assembly (or "
+                   f"the matrix-free set-up) + products_per_step products; load average "
+                   f"before {load:.2f}")
     path = write_csv(os.path.join(args.out, "matrix_free.csv"), COLUMNS, rows, lines)
     print(f"wrote {path} (the machine is in its header; no figure)")
     return 0
