@@ -119,6 +119,30 @@ def test_impact_suctions_merge_the_suites_and_refuse_a_twice_found_configuration
     assert set(committed) == {"paper", "three options"}
 
 
+def test_impact_realisations_key_each_run_by_configuration_and_variant(tmp_path):
+    head = "config,variant,h_over_dx,status,suction,low_suction,panel_suction\n"
+    a = tmp_path / "a.csv"
+    a.write_text(head + "paper,default,80,completed,-0.005,0,-0.001\n"
+                 "paper,cfl 0.28,80,completed,-0.03,-0.2,-0.02\n"
+                 "paper,default,40,completed,-0.5,-0.5,-0.5\n")
+    out = wl.impact_realisations(a, 80)
+    assert out == {"paper": {"default": dict(wall=-0.005, low=0.0, panel=-0.001,
+                                             status="completed"),
+                             "cfl 0.28": dict(wall=-0.03, low=-0.2, panel=-0.02,
+                                              status="completed")}}
+    a.write_text(head + "paper,default,80,completed,0,0,0\npaper,default,80,completed,0,0,0\n")
+    with pytest.raises(ValueError, match="found twice"):
+        wl.impact_realisations(a, 80)
+    committed = wl.impact_realisations(
+        os.path.join(DATA, "wall_impact", "realisations", "impact.csv"), 80)
+    assert {c: len(v) for c, v in committed.items()} == {"paper": 5, "three options": 5}
+    # the committed suite's runs are its default realisations
+    main = wl.impact_suctions([os.path.join(DATA, "wall_impact", "impact.csv")], 80)
+    for c in main:
+        assert {k: main[c][k] for k in ("wall", "low", "panel")} == \
+            {k: committed[c]["default"][k] for k in ("wall", "low", "panel")}
+
+
 def test_impact_zone_counts_what_the_probe_averages():
     from isph_teach.scenes.wall_impact import wall_impact_scene
     sc = wall_impact_scene(40)                     # dx 7.5 mm: the two probes 6 dx apart

@@ -22,6 +22,8 @@ Here:
 * :func:`impact_records`, :func:`impact_figure`: the committed wall-impact suite
   (``data/wall_impact``, ``isph-teach bench impact``), the smoothed pressure on the far wall;
   :func:`impact_suctions`: its suction at each probe, per configuration;
+  :func:`impact_realisations`: the same of each run of ``--realisations`` (five equally valid
+  runs of each configuration);
 * :func:`impact_zone`: what a wall probe averages at one instant, and how much the pressure
   next to the wall varies from particle to particle.
 """
@@ -146,6 +148,22 @@ def impact_suctions(paths, h_over_dx):
                                     panel=float(r["panel_suction"]), status=r["status"])
     if not out:
         raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
+    return out
+
+
+def impact_realisations(path, h_over_dx):
+    """{config: {variant: {"wall", "low", "panel": suctions in rho g H, "status"}}} of the
+    suite's ``--realisations`` runs (``data/wall_impact/realisations/impact.csv``) at one
+    column-height resolution; a (configuration, variant) found twice is an error."""
+    out = {}
+    for r in _suite_rows(path, h_over_dx):
+        runs = out.setdefault(r["config"], {})
+        if r["variant"] in runs:
+            raise ValueError(f"{path}: {r['config']!r} ({r['variant']}) found twice")
+        runs[r["variant"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
+                                  panel=float(r["panel_suction"]), status=r["status"])
+    if not out:
+        raise ValueError(f"{path}: no rows at h_over_dx = {h_over_dx}")
     return out
 
 
