@@ -134,6 +134,12 @@ def impact_records(path, h_over_dx):
     return {k: tuple(np.array(c) for c in zip(*v)) for k, v in out.items()}
 
 
+def _suctions(row):
+    """The suction at each probe and the status of one row of a wall-impact suite CSV."""
+    return dict(wall=float(row["suction"]), low=float(row["low_suction"]),
+                panel=float(row["panel_suction"]), status=row["status"])
+
+
 def impact_suctions(paths, h_over_dx):
     """{config: {"wall": suction at 0.2 H, "low": at 0.05 H, "panel": of the panel 0.1-0.3 H,
     "status": ...}} in rho g H, from one or more ``impact.csv`` of the wall-impact suite
@@ -144,8 +150,7 @@ def impact_suctions(paths, h_over_dx):
         for r in _suite_rows(path, h_over_dx):
             if r["config"] in out:
                 raise ValueError(f"{path}: configuration {r['config']!r} found twice")
-            out[r["config"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
-                                    panel=float(r["panel_suction"]), status=r["status"])
+            out[r["config"]] = _suctions(r)
     if not out:
         raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
     return out
@@ -160,8 +165,7 @@ def impact_realisations(path, h_over_dx):
         runs = out.setdefault(r["config"], {})
         if r["variant"] in runs:
             raise ValueError(f"{path}: {r['config']!r} ({r['variant']}) found twice")
-        runs[r["variant"]] = dict(wall=float(r["suction"]), low=float(r["low_suction"]),
-                                  panel=float(r["panel_suction"]), status=r["status"])
+        runs[r["variant"]] = _suctions(r)
     if not out:
         raise ValueError(f"{path}: no rows at h_over_dx = {h_over_dx}")
     return out
