@@ -212,11 +212,15 @@ def measure(thread_counts=(1,), resolution=RESOLUTION, repeats=50, rounds=4,
         "assembly_ms": (_assembly(pairs, moved, eq, system, solved), max(repeats // 10, 3)),
     }
     best = {(t, key): np.inf for t in thread_counts for key in timings}
-    for _ in range(rounds):
-        for threads in thread_counts:
-            numba.set_num_threads(threads)
-            for key, (fn, reps) in timings.items():
-                best[threads, key] = min(best[threads, key], _best(fn, reps))
+    before = numba.get_num_threads()
+    try:
+        for _ in range(rounds):
+            for threads in thread_counts:
+                numba.set_num_threads(threads)
+                for key, (fn, reps) in timings.items():
+                    best[threads, key] = min(best[threads, key], _best(fn, reps))
+    finally:
+        numba.set_num_threads(before)
     product()
     matrix_free()
     diff = float(np.max(np.abs(out_mf - out_csr)) / np.max(np.abs(out_csr)))
