@@ -36,6 +36,8 @@ import time
 import numpy as np
 
 from ..schemes.base import PAPER_ONLY
+from ..schemes.timestep import TimeStepRule
+from ..solvers.linear import SolverSettings
 
 OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
 CONFIGS = {
@@ -45,15 +47,15 @@ CONFIGS = {
     **{f"no {k.replace('_', ' ')}": {**OPTIONS, k: 0.0} for k in OPTIONS},
 }
 MAIN = ("paper", "three options")
-# other realisations of the same runs (--realisations): a tighter PPE tolerance or a slightly
-# different CFL number, each as valid as the default; what moves between them is how much a
-# reading depends on the particular run
+# other realisations of the same runs (--realisations), as run() options: a tighter PPE
+# tolerance or a slightly different CFL number, each as valid as the default; what moves
+# between them is how much a reading depends on the particular run
 REALISATIONS = {
     "default": {},
-    "rtol 1e-9": dict(rtol=1e-9),
-    "rtol 1e-10": dict(rtol=1e-10),
-    "cfl 0.28": dict(cfl=0.28),
-    "cfl 0.32": dict(cfl=0.32),
+    "rtol 1e-9": dict(solver=SolverSettings(rtol=1e-9)),
+    "rtol 1e-10": dict(solver=SolverSettings(rtol=1e-10)),
+    "cfl 0.28": dict(timestep=TimeStepRule(cfl=0.28)),
+    "cfl 0.32": dict(timestep=TimeStepRule(cfl=0.32)),
 }
 REALISATION_H_OVER_DX = (40, 80)
 REALISATION_T_END = 4.2        # past the suction window (1.5 after arrival at T = 2.4-2.5)
@@ -109,19 +111,6 @@ def points(quick=False, one_off=False, realisations=False):
             for c in configs for r in res for v in variants]
 
 
-def _variant_options(name):
-    """run() options of a ``REALISATIONS`` variant."""
-    from ..schemes import TimeStepRule
-    from ..solvers.linear import SolverSettings
-    v = REALISATIONS[name]
-    out = {}
-    if "rtol" in v:
-        out["solver"] = SolverSettings(rtol=v["rtol"])
-    if "cfl" in v:
-        out["timestep"] = TimeStepRule(cfl=v["cfl"])
-    return out
-
-
 def impact_point(point):
     """One run of the suite (a module-level function: a process pool sends it). Never
     raises: a failed or broken run is a row with its ``status`` and ``error``."""
@@ -138,7 +127,7 @@ def impact_point(point):
         try:
             result = run(scene, "delta-isph", t_end=t_end, snapshot_every=t_end / 60,
                          **CONFIGS[point["config"]],
-                         **_variant_options(point.get("variant", "default")))
+                         **REALISATIONS[point.get("variant", "default")])
         except SimulationError as exc:
             result, status = exc.result, "failed"
             row["error"] = str(exc).splitlines()[0]
@@ -215,8 +204,7 @@ def main(args):
                    f"(panel_*) the mean over 0.1-0.3 H")
     path = write_csv(os.path.join(args.out, "impact.csv"), COLUMNS, rows, lines)
     series = [dict(config=r["config"], variant=r["variant"], h_over_dx=r["h_over_dx"], T=t,
-                   P_smoothed=p,
-                   low_P_smoothed=q, panel_P_smoothed=w)
+                   P_smoothed=p, low_P_smoothed=q, panel_P_smoothed=w)
               for r in rows if "series" in r
               for t, p, q, w in zip(*r["series"], r["low_series"][1], r["panel_series"][1])]
     write_csv(os.path.join(args.out, "impact_series.csv"),
