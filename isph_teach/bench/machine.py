@@ -4,15 +4,25 @@ import platform
 import subprocess
 
 
-def cpu_model():
+def cpu_model(cpuinfo="/proc/cpuinfo"):
+    """The processor's name with its family and model numbers, e.g. "AMD EPYC (family 26,
+    model 2)". A virtual machine often names only the brand ("AMD EPYC"); the numbers still
+    tell one processor generation from another, and the same name has been seen here on two
+    (families 25 and 26), whose speeds differ."""
+    fields = {}
     try:
-        with open("/proc/cpuinfo") as fh:
+        with open(cpuinfo) as fh:
             for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                if not line.strip():
+                    break                  # the first processor's block is enough
+                key, _, value = line.partition(":")
+                fields[key.strip()] = value.strip()
     except OSError:
         pass
-    return platform.processor() or "unknown"
+    name = fields.get("model name") or platform.processor() or "unknown"
+    if "cpu family" in fields and "model" in fields:
+        name += f" (family {fields['cpu family']}, model {fields['model']})"
+    return name
 
 
 def git_commit():
