@@ -92,10 +92,10 @@ def setup(pairs, vol, delta, solved_rows):
     """What every matrix-free product of one step reads, computed once a step: per pair
     (w_x, w_y, -2 delta omega F) interleaved, per particle C and 2 delta sum omega F, the
     column numbers as unsigned 32-bit, the solved rows in blocks of equal pairs."""
-    from ..pressure.assembly import _pair_weights
+    from ..pressure.assembly import pair_weights
     npair = pairs.n_pairs
     wx, wy, wl = np.empty(npair), np.empty(npair), np.empty(npair)
-    cx, cy = _pair_weights(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, wx, wy, wl)
+    cx, cy = pair_weights(pairs.start, pairs.nbr, pairs.rx, pairs.ry, pairs.f, vol, wx, wy, wl)
     w3 = np.empty(3 * npair)
     w3[0::3], w3[1::3], w3[2::3] = wx, wy, -2.0 * delta * wl
     counts = np.diff(pairs.start)

@@ -94,7 +94,7 @@ def _row(i, start, nbr, wx, wy, wl, cx, cy, corrected, delta, renorm, fill, acc,
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl):
+def pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl):
     """Per pair w = omega_j grad W (x, y) and omega_j F, written to wx, wy, wl (at least
     one entry per pair); per particle C = sum_j w, returned."""
     n = len(start) - 1
@@ -232,7 +232,7 @@ def assemble_dg_csr(start, nbr, rx, ry, f, vol, corrected, solve_rows, fixed, de
         wx, wy, wl = pair_buf[0, :npair], pair_buf[1, :npair], pair_buf[2, :npair]
     else:
         wx, wy, wl = np.empty(npair), np.empty(npair), np.empty(npair)
-    cx, cy = _pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl)
+    cx, cy = pair_weights(start, nbr, rx, ry, f, vol, wx, wy, wl)
     # wall rows (COO, grouped by row) -> row pointer
     wptr = np.zeros(n + 1, np.int64)
     for q in range(len(wrows)):
