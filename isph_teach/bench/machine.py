@@ -6,9 +6,9 @@ import subprocess
 
 def cpu_model(cpuinfo="/proc/cpuinfo"):
     """The processor's name with its family and model numbers, e.g. "AMD EPYC (family 26,
-    model 2)". A virtual machine often names only the brand ("AMD EPYC"); the numbers still
-    tell one processor generation from another, and the same name has been seen here on two
-    (families 25 and 26), whose speeds differ."""
+    model 2)", from the first processor's block of ``cpuinfo``. A virtual machine often
+    names only the brand ("AMD EPYC"); the numbers still tell one processor generation from
+    another. Without them (e.g. on ARM), the name alone."""
     fields = {}
     try:
         with open(cpuinfo) as fh:
