@@ -140,34 +140,40 @@ def _suctions(row):
                 panel=float(row["panel_suction"]), status=row["status"])
 
 
+def _suctions_by(paths, h_over_dx, key, what):
+    """{key(row): :func:`_suctions` of the row} over the rows at ``h_over_dx`` of the suite
+    CSVs ``paths``; a key found twice (``what`` names it in the message), or no row at all,
+    is an error."""
+    out = {}
+    for path in paths:
+        for r in _suite_rows(path, h_over_dx):
+            k = key(r)
+            if k in out:
+                raise ValueError(f"{path}: {what(r)} found twice")
+            out[k] = _suctions(r)
+    if not out:
+        raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
+    return out
+
+
 def impact_suctions(paths, h_over_dx):
     """{config: {"wall": suction at 0.2 H, "low": at 0.05 H, "panel": of the panel 0.1-0.3 H,
     "status": ...}} in rho g H, from one or more ``impact.csv`` of the wall-impact suite
     (``isph-teach bench impact``, with or without ``--one-option-off``) at one column-height
     resolution; a configuration found twice is an error."""
-    out = {}
-    for path in paths:
-        for r in _suite_rows(path, h_over_dx):
-            if r["config"] in out:
-                raise ValueError(f"{path}: configuration {r['config']!r} found twice")
-            out[r["config"]] = _suctions(r)
-    if not out:
-        raise ValueError(f"no rows at h_over_dx = {h_over_dx} in {list(paths)}")
-    return out
+    return _suctions_by(paths, h_over_dx, lambda r: r["config"],
+                        lambda r: f"configuration {r['config']!r}")
 
 
 def impact_realisations(path, h_over_dx):
     """{config: {variant: {"wall", "low", "panel": suctions in rho g H, "status"}}} of the
     suite's ``--realisations`` runs (``data/wall_impact/realisations/impact.csv``) at one
     column-height resolution; a (configuration, variant) found twice is an error."""
+    runs = _suctions_by([path], h_over_dx, lambda r: (r["config"], r["variant"]),
+                        lambda r: f"{r['config']!r} ({r['variant']})")
     out = {}
-    for r in _suite_rows(path, h_over_dx):
-        runs = out.setdefault(r["config"], {})
-        if r["variant"] in runs:
-            raise ValueError(f"{path}: {r['config']!r} ({r['variant']}) found twice")
-        runs[r["variant"]] = _suctions(r)
-    if not out:
-        raise ValueError(f"{path}: no rows at h_over_dx = {h_over_dx}")
+    for (config, variant), suctions in runs.items():
+        out.setdefault(config, {})[variant] = suctions
     return out
 
 
