@@ -35,11 +35,12 @@ import time
 
 import numpy as np
 
+from ..scenes.base import THREE_OPTIONS
 from ..schemes.base import PAPER_ONLY
 from ..schemes.timestep import TimeStepRule
 from ..solvers.linear import SolverSettings
 
-OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)
+OPTIONS = dict(THREE_OPTIONS)
 CONFIGS = {
     "paper": dict(PAPER_ONLY),      # every option off, whatever a scene recommends
     "three options": OPTIONS,

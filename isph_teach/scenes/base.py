@@ -16,6 +16,11 @@ import numpy as np
 from ..sph.kernels import get_kernel
 
 
+# the three options outside the paper at the values a scene recommends them with (wall contact
+# 0.75 dx, pair separation 0.5 dx, volume correction beta = 0.02 per time; measured in
+# data/spheric2/README.md, data/bench/README.md and data/wall_impact/README.md)
+THREE_OPTIONS = {"wall_contact": 0.75, "pair_separation": 0.5, "volume_correction": 0.02}
+
 SWITCH_WORDS = {"true": True, "on": True, "yes": True, "1": True,
                 "false": False, "off": False, "no": False, "0": False}
 

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..sph.state import Model, make_state
-from .base import Param, Scene
+from .base import THREE_OPTIONS, Param, Scene
 from .geometry import block, tank_walls
 from .reference import front_comparison
 
@@ -52,8 +52,7 @@ class DamBreakScene(Scene):
                     kind="gauges")
 
     # the options the scene recommends (Scene.recommended_treatment)
-    TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
-                                "volume_correction": 0.02}}
+    TREATMENT = {"delta-isph": dict(THREE_OPTIONS)}
 
     def recommended_treatment(self, scheme):
         """For delta-isph: the wall contact (0.75 dx), the pair separation (0.5 dx) and the

@@ -28,14 +28,14 @@ from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 from ..pressure.volume_correction import check_form as check_volume_form
-from ..scenes.base import parse_switch
+from ..scenes.base import THREE_OPTIONS, parse_switch
 from ..solvers.linear import SolverSettings
 from ..sph import operators as op
 from .wall_contact import ALLOWED as CONTACT_ALLOWED, allowed_distance as contact_allowed
 
 SCHEMES = {}       # name -> Scheme subclass (filled by register)
 # the options outside the paper that a scene may recommend (Scene.recommended_treatment)
-TREATMENT = ("wall_contact", "pair_separation", "volume_correction")
+TREATMENT = tuple(THREE_OPTIONS)      # wall_contact, pair_separation, volume_correction
 # the paper's scheme whatever the scene recommends: run(scene, scheme, **PAPER_ONLY)
 PAPER_ONLY = {k: 0.0 for k in TREATMENT}
 

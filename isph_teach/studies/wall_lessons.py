@@ -33,9 +33,10 @@ import os
 
 import numpy as np
 
+from ..scenes.base import THREE_OPTIONS
 from .spheric2_tables import load
 
-OPTIONS = dict(wall_contact=0.75, pair_separation=0.5, volume_correction=0.02)   # = bench.impact's
+OPTIONS = dict(THREE_OPTIONS)   # = bench.impact's
 
 # committed SPHERIC Test 2 runs at H/dx 64 (folders of data/spheric2), in the lesson's order:
 # the paper's scheme with the mirror (the scene's default until issue 16), the three options

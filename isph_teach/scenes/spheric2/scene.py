@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from ...sph.state import Model, make_state
-from ..base import Param, Scene
+from ..base import THREE_OPTIONS, Param, Scene
 from ..geometry import lattice_walls
 from .metrics import probe_metrics
 
@@ -66,11 +66,9 @@ class Spheric2Scene(Scene):
 
     # the options the scene recommends (Scene.recommended_treatment): what holds the run
     # without the mirror, measured in data/spheric2/README.md
-    TREATMENT = {"delta-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
-                                "volume_correction": 0.02},
-                 "brookshaw-isph": {"wall_contact": 0.75, "pair_separation": 0.5,
-                                    "volume_correction": 0.02},
-                 "*": {"wall_contact": 0.75, "pair_separation": 0.5}}
+    TREATMENT = {"delta-isph": dict(THREE_OPTIONS),
+                 "brookshaw-isph": dict(THREE_OPTIONS),
+                 "*": {k: THREE_OPTIONS[k] for k in ("wall_contact", "pair_separation")}}
 
     def reference_value(self):
         return self.DEPTH
