@@ -1,6 +1,12 @@
 """What a benchmark says of the machine it ran on."""
+import json
+import os
+import subprocess
+import sys
+
 from isph_teach.bench.machine import cpu_model, describe
 from isph_teach.bench.results import header
+from isph_teach.bench.sweep import RUN_THREADS
 
 TWO_PROCESSORS = """processor\t: 0
 vendor_id\t: AuthenticAMD
@@ -32,3 +38,13 @@ def test_the_csv_header_carries_the_numbers():
     machine = describe()
     assert machine["cpu"] == cpu_model()
     assert f"machine: {cpu_model()}, " in header("suite", machine, ["cost"])[2]
+
+
+def test_a_suite_of_pooled_runs_records_the_threads_each_run_had(tmp_path):
+    """The wall-impact suite runs in single-threaded workers: its machine.json says 1 even
+    when the process that started it has 2 threads."""
+    env = dict(os.environ, NUMBA_NUM_THREADS="2")
+    subprocess.run([sys.executable, "-m", "isph_teach.bench", "impact", "--quick", "--out",
+                    str(tmp_path)], check=True, env=env, capture_output=True)
+    with open(tmp_path / "machine.json") as fh:
+        assert json.load(fh)["numba_threads"] == RUN_THREADS == 1

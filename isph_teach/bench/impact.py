@@ -181,13 +181,13 @@ def plot(rows, path):
 def main(args):
     from .machine import describe
     from .results import header, write_csv, write_machine
-    from .sweep import sweep
+    from .sweep import RUN_THREADS, sweep
     if args.one_option_off and args.realisations:
         print("isph-teach bench impact: error: --one-option-off and --realisations are two "
               "different suites; give one", file=sys.stderr)
         return 2
     os.makedirs(args.out, exist_ok=True)
-    machine = describe()     # before the runs: the code they ran
+    machine = describe(RUN_THREADS)     # before the runs: the code they ran
 
     def progress(i, n, row):
         print(f"[{i}/{n}] {row['config']} ({row['variant']}) H/dx {row['h_over_dx']:g}: "

@@ -51,14 +51,19 @@ def _threading_layer():
         return "none"
 
 
-def describe():
+def describe(run_threads=None):
+    """The machine, the software and the commit, for a suite's ``machine.json`` and CSV
+    headers. ``numba_threads`` is the number of threads each run used: ``run_threads`` when
+    the runs are not in this process (:func:`isph_teach.bench.sweep.sweep`'s workers have
+    one, ``RUN_THREADS``), else this process's setting."""
     import numba
     import numpy
     import scipy
     return {
         "cpu": cpu_model(),
         "cores": os.cpu_count(),
-        "numba_threads": numba.config.NUMBA_NUM_THREADS,
+        "numba_threads": int(run_threads) if run_threads is not None
+        else numba.config.NUMBA_NUM_THREADS,
         "threading_layer": _threading_layer(),
         "python": platform.python_version(),
         "numpy": numpy.__version__,

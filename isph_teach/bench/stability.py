@@ -194,9 +194,9 @@ def main(args):
     import json
     from .machine import describe
     from .results import header, write_csv, write_machine
-    from .sweep import sweep
+    from .sweep import RUN_THREADS, sweep
     os.makedirs(args.out, exist_ok=True)
-    machine = describe()     # before the runs: the code they ran
+    machine = describe(RUN_THREADS)     # before the runs: the code they ran
     pts = points(cases=args.cases, schemes=args.schemes, full=args.full)
     if args.quick:
         pts = [dict(p, resolution=min(p["resolution"], 8), t_end=p["t_end"] / 10) for p in pts

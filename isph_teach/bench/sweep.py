@@ -21,6 +21,8 @@ import traceback
 
 SINGLE_THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                      "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+# the numba threads of each run in the pool (a suite's machine.json says so: machine.describe)
+RUN_THREADS = int(SINGLE_THREAD_ENV["NUMBA_NUM_THREADS"])
 
 
 def run_point(point):

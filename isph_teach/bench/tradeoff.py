@@ -132,9 +132,9 @@ def plot(rows, path):
 def main(args):
     from .machine import describe
     from .results import header, write_csv, write_machine
-    from .sweep import sweep
+    from .sweep import RUN_THREADS, sweep
     os.makedirs(args.out, exist_ok=True)
-    machine = describe()     # before the runs: the code they ran
+    machine = describe(RUN_THREADS)     # before the runs: the code they ran
     pts = points(args.cases, args.schemes, quick=args.quick)
 
     def progress(i, n, row):
