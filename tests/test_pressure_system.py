@@ -202,3 +202,27 @@ def test_an_ilu_that_cannot_be_built_falls_back_to_the_sparse_lu_in_a_run():
     s = SolverSettings(method="bicgstab", preconditioner="ilu")
     x, info = solve_linear(singular, np.array([1.0, 2.0]), settings=s)
     assert not info.converged and info.method == "bicgstab(ilu not built)+direct"
+
+
+def test_the_predicted_system_names_the_system_the_pairs_and_the_moved_state():
+    """build_pressure_system(..., with_pairs=True): the same system as without, the pairs at
+    r* = r^n + dt u^n (eq. 1) and that moved copy, the given state left as it was."""
+    from isph_teach import PAPER_ONLY
+    from isph_teach.pressure.wall_rows import wall_layers_needed
+    from isph_teach.scenes import make_scene
+    from isph_teach.schemes import build_pressure_system, make_scheme
+    scene = make_scene("dambreak", 8)
+    scheme = make_scheme("delta-isph", **PAPER_ONLY).resolved(scene)
+    model, state = scene.build(wall_layers_needed(scene.h, scene.dx, scheme.wall_reach))
+    f = state.is_fluid
+    state.ux[f], state.uy[f] = 0.3, -0.2
+    x0 = state.x.copy()
+    dt = 1e-3
+    plain = build_pressure_system(state, model, scheme, dt)
+    got = build_pressure_system(state, model, scheme, dt, with_pairs=True)
+    system, pairs, moved = got
+    assert got.system is system and got.pairs is pairs and got.state is moved
+    assert (system.A != plain.A).nnz == 0 and np.array_equal(system.b, plain.b)
+    assert np.array_equal(state.x, x0)                      # the given state is unchanged
+    assert np.allclose(moved.x[f], x0[f] + dt * 0.3) and np.array_equal(moved.x[~f], x0[~f])
+    assert pairs.n == moved.n and len(pairs.start) == moved.n + 1

@@ -15,6 +15,7 @@ eq. (8)'s term are accelerations.
 """
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -164,15 +165,26 @@ def initial_guess(p, dt, workspace):
     return p + (dt / dt_prev) * (p - prev)
 
 
+class PredictedSystem(NamedTuple):
+    """What :func:`build_pressure_system` gives with ``with_pairs=True``."""
+
+    system: object      # the PressureSystem
+    pairs: object       # the neighbour pairs at the predicted positions r*
+    state: object       # a copy of the state moved to r* (eq. 1)
+
+
 def build_pressure_system(state, model, scheme, dt, with_pairs=False):
     """The pressure system one step of ``scheme`` would solve from ``state`` (left
     unchanged): a :class:`~isph_teach.pressure.system.PressureSystem`. For studying the
     solvers on a given particle configuration (``isph-teach bench ppe``); it carries the
     two-level aggregates whatever the scheme's own preconditioner. ``with_pairs``: return
-    (system, neighbour pairs at r*, the predicted state) instead."""
+    a :class:`PredictedSystem` (system, pairs at r*, the predicted state) instead, e.g.
+    ``system, pairs, moved = build_pressure_system(..., with_pairs=True)``."""
     moved = state.copy()
     pr = _predict(moved, model, scheme.resolved(), dt, aggregates=True)
-    return (pr["system"], pr["pairs"], moved) if with_pairs else pr["system"]
+    if with_pairs:
+        return PredictedSystem(pr["system"], pr["pairs"], moved)
+    return pr["system"]
 
 
 def advance(state, model, scheme, dt, phases=None, workspace=None):
