@@ -1,11 +1,12 @@
 import numpy as np
 import pytest
 
-from isph_teach import SolverSettings, solve_linear
+from isph_teach import PAPER_ONLY, SolverSettings, solve_linear
 from isph_teach.sph.neighbours import find_pairs
 from isph_teach.pressure.system import AdjointPressureEquation, BrookshawPressureEquation
-from isph_teach.pressure.wall_rows import wall_levels
+from isph_teach.pressure.wall_rows import wall_layers_needed, wall_levels
 from isph_teach.scenes import make_scene
+from isph_teach.schemes import build_pressure_system, make_scheme
 
 
 def assemble(kind, *args, delta=0.0, renormalise=False, **options):
@@ -207,10 +208,6 @@ def test_an_ilu_that_cannot_be_built_falls_back_to_the_sparse_lu_in_a_run():
 def test_the_predicted_system_names_the_system_the_pairs_and_the_moved_state():
     """build_pressure_system(..., with_pairs=True): the same system as without, the pairs at
     r* = r^n + dt u^n (eq. 1) and that moved copy, the given state left as it was."""
-    from isph_teach import PAPER_ONLY
-    from isph_teach.pressure.wall_rows import wall_layers_needed
-    from isph_teach.scenes import make_scene
-    from isph_teach.schemes import build_pressure_system, make_scheme
     scene = make_scene("dambreak", 8)
     scheme = make_scheme("delta-isph", **PAPER_ONLY).resolved(scene)
     model, state = scene.build(wall_layers_needed(scene.h, scene.dx, scheme.wall_reach))
